@@ -1,0 +1,11 @@
+"""Elastic dual-trolley overhead crane (Yao et al. 2021): the model core.
+
+Parameters (SI) -> prepared equations -> CraneModel (state in time) -> outputs.
+"""
+from .model import CraneModel, Equations, InputError, SolverError
+from .outputs import INPUTS, OUTPUTS, OUTPUT_NAMES
+from .parameters import PARAMETERS, ParameterError, Parameters
+from .simulate import simulate
+
+__all__ = ["CraneModel", "Equations", "InputError", "SolverError", "INPUTS", "OUTPUTS",
+           "OUTPUT_NAMES", "PARAMETERS", "ParameterError", "Parameters", "simulate"]

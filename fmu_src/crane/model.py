@@ -1,0 +1,158 @@
+"""One crane in time: prepared equations, the integrator's state, outputs, saved states.
+
+The state (coordinates, velocities, drives, the integrator's next step size) lives in one
+C struct, so a saved state is its bytes and restoring it continues bit for bit.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+
+from . import equations, native
+from .outputs import INPUT_NAMES, OUTPUT_NAMES
+from .parameters import ParameterError, Parameters
+
+DEFAULT_RTOL = 1e-7
+DEFAULT_ATOL = 1e-9
+DEFAULT_H_MAX = 0.05
+
+_dbl_p = ctypes.POINTER(ctypes.c_double)
+
+
+class SolverError(RuntimeError):
+    """The integration failed (divergence, non-finite state); the state is unchanged."""
+
+
+class InputError(ValueError):
+    """A non-finite or otherwise unusable input; the message names the input."""
+
+
+def _ptr(a: np.ndarray):
+    return a.ctypes.data_as(_dbl_p)
+
+
+class Equations:
+    """The kernel's equations for one parameter set, callable from Python (statics, tests)."""
+
+    def __init__(self, params: Parameters, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL,
+                 h_max=DEFAULT_H_MAX):
+        self.params = params
+        self.n = params.n_coordinates
+        self.struct = equations.prepare(params, rtol, atol, h_max)
+
+    def static(self, q, pos, vel=(0, 0, 0), acc=(0, 0, 0), qd=None):
+        """Mass matrix, generalized force, constraint gradient and value at a state."""
+        n = self.n
+        q = np.ascontiguousarray(q, dtype=float)
+        qd = np.zeros(n) if qd is None else np.ascontiguousarray(qd, dtype=float)
+        Mm, f, Phiq, Phi = np.zeros((n, n)), np.zeros(n), np.zeros(n), np.zeros(1)
+        args = [np.ascontiguousarray(x, dtype=float) for x in (pos, vel, acc)]
+        native.lib.crane_equations(ctypes.byref(self.struct), *map(_ptr, args), _ptr(q),
+                                   _ptr(qd), _ptr(Mm), _ptr(f), _ptr(Phiq), _ptr(Phi))
+        return Mm, f, Phiq, Phi[0]
+
+    def accelerations(self, q, qd, pos, vel, acc):
+        """q'' and the constraint multiplier lambda at a state."""
+        n = self.n
+        qdd, lam = np.zeros(n), np.zeros(1)
+        args = [np.ascontiguousarray(x, dtype=float) for x in (pos, vel, acc, q, qd)]
+        status = native.lib.crane_accelerations(ctypes.byref(self.struct), *map(_ptr, args),
+                                                _ptr(qdd), _ptr(lam))
+        if status:
+            raise SolverError(native.STATUS[status])
+        return qdd, lam[0]
+
+
+class CraneModel:
+    """The crane from its initial state at time t0; advance() moves it on in time."""
+
+    def __init__(self, params: Parameters, t0: float = 0.0, rtol: float = DEFAULT_RTOL,
+                 atol: float = DEFAULT_ATOL, h_max: float = DEFAULT_H_MAX):
+        from .equilibrium import initial_coordinates
+
+        self.params = params.validate()
+        self.equations = Equations(params, rtol, atol, h_max)
+        self._model = self.equations.struct
+        n = params.n_coordinates
+        self.n = n
+        s = native.State()
+        s.t = t0
+        s.y[:n] = initial_coordinates(self.equations)
+        s.drv[:] = [params.Y0, 0.0, params.X1_0, 0.0, params.X2_0, 0.0]
+        s.h = 0.0
+        self._state = s
+        self._acc = np.zeros(3)
+        self._out = np.zeros(native.NOUT)
+
+    @property
+    def t(self) -> float:
+        return self._state.t
+
+    @property
+    def q(self) -> np.ndarray:
+        return np.array(self._state.y[: self.n])
+
+    @property
+    def qd(self) -> np.ndarray:
+        return np.array(self._state.y[self.n: 2 * self.n])
+
+    @property
+    def stats(self) -> dict:
+        s = self._state
+        return {"nfev": int(s.nfev), "nstep": int(s.nstep), "nreject": int(s.nreject), "h": s.h}
+
+    def advance(self, t_end: float, acc=(0.0, 0.0, 0.0)) -> None:
+        """Integrate to t_end (s) with drive accelerations (girder, trolley 1, trolley 2),
+        m/s2, held constant. Raises InputError or SolverError; the state is then unchanged."""
+        acc = np.array(acc, dtype=float)
+        for name, a in zip(INPUT_NAMES, acc):
+            if not math.isfinite(a):
+                raise InputError(f"input {name} = {a} is not finite")
+        if not (math.isfinite(t_end) and t_end >= self.t):
+            raise InputError(f"end time {t_end} is not a finite time after {self.t}")
+        self._check_trolleys(t_end - self.t, acc)
+        status = native.lib.crane_advance(ctypes.byref(self._model), ctypes.byref(self._state),
+                                          t_end, _ptr(acc))
+        if status:
+            raise SolverError(f"integration from t = {self.t:.6g} s to {t_end:.6g} s failed: "
+                              f"{native.STATUS[status]}")
+        self._acc = acc
+
+    def _check_trolleys(self, dt: float, acc: np.ndarray) -> None:
+        s, L = self._state, self.params.L
+        for k, name in ((1, "trolley1"), (2, "trolley2")):
+            x, v, a = s.drv[2 * k], s.drv[2 * k + 1], acc[k]
+            times = [dt]
+            if a != 0 and 0 < -v / a < dt:
+                times.append(-v / a)
+            for tau in times:
+                xt = x + v * tau + 0.5 * a * tau * tau
+                if not 0 <= xt <= L:
+                    raise InputError(f"input {name}.a = {a} drives {name} off the girder: "
+                                     f"x = {xt:.6g} m at t = {self.t + tau:.6g} s, outside [0, {L}] m")
+
+    def outputs(self) -> np.ndarray:
+        """All outputs, in the order of crane.outputs.OUTPUTS, SI units."""
+        status = native.lib.crane_outputs(ctypes.byref(self._model), ctypes.byref(self._state),
+                                          _ptr(self._acc), _ptr(self._out))
+        if status:
+            raise SolverError(f"outputs at t = {self.t:.6g} s: {native.STATUS[status]}")
+        return self._out.copy()
+
+    def output_dict(self) -> dict:
+        return dict(zip(OUTPUT_NAMES, self.outputs()))
+
+    def get_state(self) -> bytes:
+        return bytes(self._state) + self._acc.tobytes()
+
+    def set_state(self, data: bytes) -> None:
+        size = ctypes.sizeof(native.State)
+        if len(data) != size + 24:
+            raise ValueError(f"a saved crane state has {size + 24} bytes, not {len(data)}")
+        self._state = native.State.from_buffer_copy(data[:size])
+        self._acc = np.frombuffer(data[size:], dtype=float).copy()
+
+
+__all__ = ["CraneModel", "Equations", "SolverError", "InputError", "ParameterError"]

@@ -1,0 +1,601 @@
+/* Equations of motion of the elastic dual-trolley crane, and their integrator.
+ *
+ * Everything that depends only on the parameters (mode-shape integrals, mass Grams,
+ * stiffness matrices) is prepared once in Python (crane/equations.py) and handed over in
+ * crane_model; this file only evaluates kinematics and assembles the equations for a state.
+ *
+ * Formulation (see README "Model"): every material point has a position r(q, t) whose
+ * velocity is J q' + r_t. Lagrange's equations of T = 1/2 sum m |r'|^2 are then
+ *     (sum m J^T J) q'' = sum J^T (f - m gamma) - dU/dq,   gamma = r'' - J q''
+ * so no symbolic differentiation is needed. A rope point is
+ *     r(s) = c + (s + sum_j phi_j(s) c_j) e(theta)
+ * i.e. a combination of the basis functions {1, phi_1..phi_M, s} of arc length with
+ * state-dependent vector coefficients; its mass integrals reduce to the Gram matrix W of
+ * that basis, prepared once. The trolley (basis function 1, at s = 0) and the lifting lug
+ * (the basis evaluated at s = l) use the same coefficients.
+ *
+ * Coordinates: q = [a_1..a_N, b_1..b_N, c_11..c_1M, c_21..c_2M, thx1, thy1, thx2, thy2].
+ * Drives (prescribed): index 0 girder travel Y, 1 trolley 1 X1, 2 trolley 2 X2.
+ */
+#include <math.h>
+#include <string.h>
+
+#define MAXM 10
+#define MAXB (MAXM + 2)
+#define MAXN (4 * MAXM + 4)
+#define MAXY (2 * MAXN)
+
+typedef struct {
+    double l;                    /* loaded rope length (m) */
+    double W[MAXB * MAXB];       /* mass Gram of the basis (kg, kg m, kg m^2), trolley in W[0] */
+    double wg[MAXB];             /* mass integrals of the basis, trolley included */
+    double fend[MAXB];           /* basis values at the lug s = l */
+    double K[MAXM * MAXM];       /* axial stiffness EA int phi_i' phi_j' (N/m) */
+    double F[MAXM];              /* static-tension generalized force int P phi_j' (N) */
+    double tau;                  /* Kelvin-Voigt time constant (s) */
+    double P0;                   /* static tension at the trolley (N) */
+    double EAdphi0[MAXM];        /* EA phi_j'(0) (N/m) */
+} crane_rope;
+
+typedef struct {
+    int N, M, n, nb;
+    double L, g, mp, d;
+    double C[4];                 /* cargo inertia in the lug velocities (kg) */
+    double mgir, mu;             /* girder modal mass mu L/2, mass per length */
+    double Ka[MAXM], Kb[MAXM];   /* modal stiffness, vertical (a) and horizontal (b) */
+    double Da[MAXM], Db[MAXM];   /* modal damping */
+    double ints[MAXM];           /* int_0^L sin(i pi x / L) dx */
+    double sin_mid[MAXM];        /* sin(i pi / 2) */
+    crane_rope rope[2];
+    double rtol, atol, h_max, max_steps;
+    double theta_max;            /* swing angle beyond which the state is called diverged */
+} crane_model;
+
+typedef struct {
+    double t;
+    double y[MAXY];              /* q then q' */
+    double drv[6];               /* Y, Y', X1, X1', X2, X2' */
+    double h;                    /* next step size */
+    double nfev, nstep, nreject;
+} crane_state;
+
+enum {
+    CRANE_OK = 0, CRANE_NONFINITE = 1, CRANE_STEP_UNDERFLOW = 2, CRANE_TOO_MANY_STEPS = 3,
+    CRANE_SINGULAR_MASS = 4, CRANE_SINGULAR_CONSTRAINT = 5, CRANE_SWING_OVER = 6,
+    CRANE_PROJECTION = 7
+};
+
+typedef struct {
+    double B[2][MAXB][3][MAXN];  /* basis Jacobians, columns 0..n-1 used */
+    double g[2][MAXB][3];        /* basis bias accelerations */
+    double V[2][MAXB][3];        /* basis velocities */
+    double P[2][MAXB][3];        /* basis positions */
+    double Jp[2][3][MAXN], gp[2][3], vp[2][3], p[2][3];
+    double w[2], v[2];           /* girder deflection under each trolley */
+} crane_kin;
+
+/* ---------------------------------------------------------------- kinematics */
+
+static void kinematics(const crane_model *m, const double *pos, const double *vel,
+                       const double *acc, const double *q, const double *qd, crane_kin *k)
+{
+    const int N = m->N, M = m->M, n = m->n, nb = m->nb;
+    for (int r = 0; r < 2; r++)
+        for (int a = 0; a < nb; a++)
+            for (int row = 0; row < 3; row++)
+                memset(k->B[r][a][row], 0, (size_t)n * sizeof(double));
+
+    for (int r = 0; r < 2; r++) {
+        const crane_rope *rp = &m->rope[r];
+        const double X = pos[1 + r], Xd = vel[1 + r], Xdd = acc[1 + r];
+        /* girder shape at the trolley, total time derivatives (spec §3) */
+        double w = 0, wx = 0, wxx = 0, wd = 0, wdx = 0;
+        double v = 0, vx = 0, vxx = 0, vd = 0, vdx = 0;
+        const double th = M_PI * X / m->L, s1 = sin(th), c1 = cos(th);
+        double sp = 0, cp = 1, si = s1, ci = c1;   /* sin, cos of (i-1) th and i th */
+        for (int i = 0; i < N; i++) {
+            const double kw = (i + 1) * M_PI / m->L;
+            const double S = si, Sp = kw * ci, Spp = -kw * kw * si;
+            const double a = q[i], ad = qd[i], b = q[N + i], bd = qd[N + i];
+            w += a * S; wx += a * Sp; wxx += a * Spp; wd += ad * S; wdx += ad * Sp;
+            v += b * S; vx += b * Sp; vxx += b * Spp; vd += bd * S; vdx += bd * Sp;
+            k->B[r][0][1][N + i] = S;
+            k->B[r][0][2][i] = S;
+            const double sn = 2 * c1 * si - sp, cn = 2 * c1 * ci - cp;
+            sp = si; cp = ci; si = sn; ci = cn;
+        }
+        k->w[r] = w; k->v[r] = v;
+        double *P0 = k->P[r][0], *V0 = k->V[r][0], *g0 = k->g[r][0];
+        P0[0] = X;   P0[1] = pos[0] + v;                   P0[2] = w;
+        V0[0] = Xd;  V0[1] = vel[0] + vd + Xd * vx;        V0[2] = wd + Xd * wx;
+        g0[0] = Xdd;
+        g0[1] = acc[0] + 2 * Xd * vdx + Xdd * vx + Xd * Xd * vxx;
+        g0[2] = 2 * Xd * wdx + Xdd * wx + Xd * Xd * wxx;
+
+        /* rope direction and its derivatives */
+        const int ix = 2 * N + 2 * M + 2 * r, iy = ix + 1;
+        const double tx = q[ix], ty = q[iy], txd = qd[ix], tyd = qd[iy];
+        const double sx = sin(tx), cx = cos(tx), sy = sin(ty), cy = cos(ty);
+        const double e[3] = {sx * cy, sy, cx * cy};
+        const double ex[3] = {cx * cy, 0, -sx * cy};
+        const double ey[3] = {-sx * sy, cy, -cx * sy};
+        const double exx[3] = {-sx * cy, 0, -cx * cy};
+        const double exy[3] = {-cx * sy, 0, sx * sy};
+        const double eyy[3] = {-sx * cy, -sy, -cx * cy};
+        double ed[3], kap[3];
+        for (int i = 0; i < 3; i++) {
+            ed[i] = ex[i] * txd + ey[i] * tyd;
+            kap[i] = exx[i] * txd * txd + 2 * exy[i] * txd * tyd + eyy[i] * tyd * tyd;
+        }
+        for (int j = 0; j < M; j++) {
+            const int ic = 2 * N + r * M + j, a = 1 + j;
+            const double cj = q[ic], cjd = qd[ic];
+            for (int i = 0; i < 3; i++) {
+                k->B[r][a][i][ic] = e[i];
+                k->B[r][a][i][ix] = cj * ex[i];
+                k->B[r][a][i][iy] = cj * ey[i];
+                k->g[r][a][i] = 2 * cjd * ed[i] + cj * kap[i];
+                k->V[r][a][i] = cjd * e[i] + cj * ed[i];
+                k->P[r][a][i] = cj * e[i];
+            }
+        }
+        const int as = M + 1;
+        for (int i = 0; i < 3; i++) {
+            k->B[r][as][i][ix] = ex[i];
+            k->B[r][as][i][iy] = ey[i];
+            k->g[r][as][i] = kap[i];
+            k->V[r][as][i] = ed[i];
+            k->P[r][as][i] = e[i];
+        }
+        /* lifting lug: the basis at s = l */
+        for (int i = 0; i < 3; i++) {
+            double gp = 0, vp = 0, pp = 0;
+            for (int a = 0; a < nb; a++) {
+                gp += rp->fend[a] * k->g[r][a][i];
+                vp += rp->fend[a] * k->V[r][a][i];
+                pp += rp->fend[a] * k->P[r][a][i];
+            }
+            k->gp[r][i] = gp; k->vp[r][i] = vp; k->p[r][i] = pp;
+            for (int c = 0; c < n; c++) {
+                double s = 0;
+                for (int a = 0; a < nb; a++) s += rp->fend[a] * k->B[r][a][i][c];
+                k->Jp[r][i][c] = s;
+            }
+        }
+        (void)rp;
+    }
+}
+
+/* ------------------------------------------------------ mass, forces, constraint */
+
+/* M (n x n, row-major) and the generalized force f = Q_gravity - bias - dU/dq - damping */
+static void assemble(const crane_model *m, const crane_kin *k, const double *acc,
+                     const double *q, const double *qd, double *Mm, double *f)
+{
+    const int N = m->N, M = m->M, n = m->n, nb = m->nb;
+    memset(Mm, 0, (size_t)n * n * sizeof(double));
+    memset(f, 0, (size_t)n * sizeof(double));
+    for (int i = 0; i < N; i++) {
+        Mm[i * n + i] += m->mgir;
+        Mm[(N + i) * n + N + i] += m->mgir;
+        f[i] -= m->Ka[i] * q[i] + m->Da[i] * qd[i];
+        f[N + i] -= m->Kb[i] * q[N + i] + m->Db[i] * qd[N + i] + m->mu * m->ints[i] * acc[0];
+    }
+    double WB[3][MAXN], Wg[3];
+    for (int r = 0; r < 2; r++) {
+        const crane_rope *rp = &m->rope[r];
+        for (int a = 0; a < nb; a++) {
+            /* WB = sum_b W_ab B_b ; Wg = sum_b W_ab g_b */
+            for (int i = 0; i < 3; i++) {
+                memset(WB[i], 0, (size_t)n * sizeof(double));
+                Wg[i] = 0;
+            }
+            for (int b = 0; b < nb; b++) {
+                const double wab = rp->W[a * MAXB + b];
+                if (wab == 0) continue;
+                for (int i = 0; i < 3; i++) {
+                    const double *Bb = k->B[r][b][i];
+                    for (int c = 0; c < n; c++) WB[i][c] += wab * Bb[c];
+                    Wg[i] += wab * k->g[r][b][i];
+                }
+            }
+            Wg[2] -= m->g * rp->wg[a];  /* gravity acts on the basis with weight wg */
+            for (int i = 0; i < 3; i++) {
+                const double *Ba = k->B[r][a][i];
+                for (int c = 0; c < n; c++) {
+                    const double bac = Ba[c];
+                    if (bac == 0) continue;
+                    double *Mrow = Mm + c * n;
+                    for (int c2 = 0; c2 < n; c2++) Mrow[c2] += bac * WB[i][c2];
+                    f[c] -= bac * Wg[i];
+                }
+            }
+        }
+        /* rope elasticity: static tension, stiffness, Kelvin-Voigt damping */
+        const int off = 2 * N + r * M;
+        for (int j = 0; j < M; j++) {
+            double s = rp->F[j];
+            for (int i = 0; i < M; i++)
+                s += rp->K[j * MAXM + i] * (q[off + i] + rp->tau * qd[off + i]);
+            f[off + j] -= s;
+        }
+    }
+    /* cargo: inertia coupling both lugs, weight shared by them */
+    for (int r = 0; r < 2; r++)
+        for (int l = 0; l < 2; l++) {
+            const double C = m->C[2 * r + l];
+            for (int i = 0; i < 3; i++) {
+                const double *Jr = k->Jp[r][i], *Jl = k->Jp[l][i];
+                const double gl = k->gp[l][i];
+                for (int c = 0; c < n; c++) {
+                    if (Jr[c] == 0) continue;
+                    const double cj = C * Jr[c];
+                    double *Mrow = Mm + c * n;
+                    for (int c2 = 0; c2 < n; c2++) Mrow[c2] += cj * Jl[c2];
+                    f[c] -= cj * gl;
+                }
+            }
+        }
+    for (int r = 0; r < 2; r++)
+        for (int c = 0; c < n; c++) f[c] += 0.5 * m->mp * m->g * k->Jp[r][2][c];
+}
+
+/* constraint Phi = |p2 - p1|^2 - d^2: gradient, time derivative and the right-hand side
+ * of Phi_q q'' = rhs (the part of Phi'' not proportional to q'') */
+static void constraint(const crane_model *m, const crane_kin *k, double *Phiq, double *Phi,
+                       double *Phid, double *rhs)
+{
+    double dp[3], dv[3], dg[3];
+    for (int i = 0; i < 3; i++) {
+        dp[i] = k->p[1][i] - k->p[0][i];
+        dv[i] = k->vp[1][i] - k->vp[0][i];
+        dg[i] = k->gp[1][i] - k->gp[0][i];
+    }
+    for (int c = 0; c < m->n; c++) {
+        double s = 0;
+        for (int i = 0; i < 3; i++) s += dp[i] * (k->Jp[1][i][c] - k->Jp[0][i][c]);
+        Phiq[c] = 2 * s;
+    }
+    const double pp = dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2];
+    *Phi = pp - m->d * m->d;
+    *Phid = 2 * (dp[0] * dv[0] + dp[1] * dv[1] + dp[2] * dv[2]);
+    *rhs = -2 * (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2])
+           - 2 * (dp[0] * dg[0] + dp[1] * dg[1] + dp[2] * dg[2]);
+}
+
+/* in-place Cholesky factor (lower) of the n x n row-major matrix; 0 on success */
+static int cholesky(double *A, int n)
+{
+    for (int j = 0; j < n; j++) {
+        double s = A[j * n + j];
+        for (int p = 0; p < j; p++) s -= A[j * n + p] * A[j * n + p];
+        if (!(s > 0)) return -1;
+        const double ljj = sqrt(s);
+        A[j * n + j] = ljj;
+        for (int i = j + 1; i < n; i++) {
+            double t = A[i * n + j];
+            for (int p = 0; p < j; p++) t -= A[i * n + p] * A[j * n + p];
+            A[i * n + j] = t / ljj;
+        }
+    }
+    return 0;
+}
+
+static void chol_solve(const double *L, int n, double *x)
+{
+    for (int i = 0; i < n; i++) {
+        double s = x[i];
+        for (int p = 0; p < i; p++) s -= L[i * n + p] * x[p];
+        x[i] = s / L[i * n + i];
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double s = x[i];
+        for (int p = i + 1; p < n; p++) s -= L[p * n + i] * x[p];
+        x[i] = s / L[i * n + i];
+    }
+}
+
+/* accelerations of the DAE in index-1 form; lambda the multiplier */
+static int accelerations(const crane_model *m, const double *pos, const double *vel,
+                         const double *acc, const double *q, const double *qd,
+                         double *qdd, double *lambda, crane_kin *k)
+{
+    const int n = m->n;
+    double Mm[MAXN * MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs;
+    kinematics(m, pos, vel, acc, q, qd, k);
+    assemble(m, k, acc, q, qd, Mm, qdd);
+    constraint(m, k, Phiq, &Phi, &Phid, &rhs);
+    if (cholesky(Mm, n)) return CRANE_SINGULAR_MASS;
+    chol_solve(Mm, n, qdd);
+    memcpy(y, Phiq, (size_t)n * sizeof(double));
+    chol_solve(Mm, n, y);
+    double s = 0, pz = 0;
+    for (int c = 0; c < n; c++) { s += Phiq[c] * y[c]; pz += Phiq[c] * qdd[c]; }
+    if (!(s > 0)) return CRANE_SINGULAR_CONSTRAINT;
+    const double lam = (pz - rhs) / s;
+    for (int c = 0; c < n; c++) qdd[c] -= lam * y[c];
+    if (lambda) *lambda = lam;
+    return CRANE_OK;
+}
+
+/* drives at time t0 + tau under constant acceleration */
+static void drives_at(const double *drv0, const double *acc, double tau, double *pos,
+                      double *vel)
+{
+    for (int i = 0; i < 3; i++) {
+        pos[i] = drv0[2 * i] + drv0[2 * i + 1] * tau + 0.5 * acc[i] * tau * tau;
+        vel[i] = drv0[2 * i + 1] + acc[i] * tau;
+    }
+}
+
+static int rhs(const crane_model *m, const double *drv0, const double *acc, double tau,
+               const double *y, double *dy, crane_kin *k)
+{
+    double pos[3], vel[3];
+    const int n = m->n;
+    drives_at(drv0, acc, tau, pos, vel);
+    memcpy(dy, y + n, (size_t)n * sizeof(double));
+    return accelerations(m, pos, vel, acc, y, y + n, dy + n, NULL, k);
+}
+
+/* ------------------------------------------------------------------ projection */
+
+/* Move (q, q') onto Phi = 0, Phi' = 0 along M^-1 Phi_q^T, the mass-weighted nearest point. */
+static int project(const crane_model *m, const double *pos, const double *vel,
+                   const double *acc, double *q, double *qd, crane_kin *k)
+{
+    const int n = m->n;
+    double Mm[MAXN * MAXN], f[MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs_c;
+    for (int it = 0; it < 4; it++) {
+        kinematics(m, pos, vel, acc, q, qd, k);
+        constraint(m, k, Phiq, &Phi, &Phid, &rhs_c);
+        if (fabs(Phi) <= 1e-15 * m->d * m->d && it > 0) break;
+        assemble(m, k, acc, q, qd, Mm, f);
+        if (cholesky(Mm, n)) return CRANE_SINGULAR_MASS;
+        memcpy(y, Phiq, (size_t)n * sizeof(double));
+        chol_solve(Mm, n, y);
+        double s = 0;
+        for (int c = 0; c < n; c++) s += Phiq[c] * y[c];
+        if (!(s > 0)) return CRANE_SINGULAR_CONSTRAINT;
+        const double mu_p = Phi / s, mu_v = Phid / s;
+        for (int c = 0; c < n; c++) { q[c] -= mu_p * y[c]; qd[c] -= mu_v * y[c]; }
+        if (fabs(Phi) <= 1e-15 * m->d * m->d) break;
+    }
+    kinematics(m, pos, vel, acc, q, qd, k);
+    constraint(m, k, Phiq, &Phi, &Phid, &rhs_c);
+    if (fabs(Phi) > 1e-10 * m->d * m->d) return CRANE_PROJECTION;
+    return CRANE_OK;
+}
+
+/* ------------------------------------------------------------------ integrator */
+
+/* Dormand-Prince 5(4) (the tableau of scipy's RK45; E = b - b_hat incl. the FSAL stage) */
+static const double RK_C[7] = {0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1, 1};
+static const double RK_A[6][5] = {
+    {0},
+    {1.0 / 5},
+    {3.0 / 40, 9.0 / 40},
+    {44.0 / 45, -56.0 / 15, 32.0 / 9},
+    {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
+    {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656}};
+static const double RK_B[6] = {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
+                               11.0 / 84};
+static const double RK_E[7] = {-71.0 / 57600, 0, 71.0 / 16695, -71.0 / 1920,
+                               17253.0 / 339200, -22.0 / 525, 1.0 / 40};
+
+static int all_finite(const double *x, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+/* Integrate from s->t to t_end with the drive accelerations acc held constant.
+ * On failure the state is left as it was and an error code returned. */
+int crane_advance(const crane_model *m, crane_state *s, double t_end, const double *acc)
+{
+    const int n = m->n, ny = 2 * n;
+    crane_state w = *s;
+    crane_kin k;
+    double K[7][MAXY], ytmp[MAXY], ynew[MAXY];
+    const double t0 = w.t;
+    const double drv0[6] = {w.drv[0], w.drv[1], w.drv[2], w.drv[3], w.drv[4], w.drv[5]};
+    int have_k0 = 0, status;
+    if (!all_finite(acc, 3)) return CRANE_NONFINITE;
+    if (!(t_end >= t0)) return CRANE_NONFINITE;
+    double h = w.h > 0 ? w.h : 1e-3;
+    long steps = 0;
+    while (w.t < t_end) {
+        if (++steps > (long)m->max_steps) return CRANE_TOO_MANY_STEPS;
+        if (h > m->h_max) h = m->h_max;
+        int last = 0;
+        double hs = h;
+        if (w.t + hs >= t_end || w.t + 1.01 * hs >= t_end) { hs = t_end - w.t; last = 1; }
+        if (hs < 1e-14 * (1 + fabs(w.t)) && !last) return CRANE_STEP_UNDERFLOW;
+        const double tau = w.t - t0;
+        if (!have_k0) {
+            if ((status = rhs(m, drv0, acc, tau, w.y, K[0], &k))) return status;
+            w.nfev++;
+            have_k0 = 1;
+        }
+        for (int st = 1; st < 6; st++) {
+            for (int i = 0; i < ny; i++) {
+                double sum = 0;
+                for (int p = 0; p < st; p++) sum += RK_A[st][p] * K[p][i];
+                ytmp[i] = w.y[i] + hs * sum;
+            }
+            status = rhs(m, drv0, acc, tau + RK_C[st] * hs, ytmp, K[st], &k);
+            w.nfev++;
+            if (status == CRANE_SINGULAR_MASS || status == CRANE_SINGULAR_CONSTRAINT) break;
+        }
+        double err = INFINITY;
+        if (status == CRANE_OK) {
+            for (int i = 0; i < ny; i++) {
+                double sum = 0;
+                for (int p = 0; p < 6; p++) sum += RK_B[p] * K[p][i];
+                ynew[i] = w.y[i] + hs * sum;
+            }
+            status = rhs(m, drv0, acc, tau + hs, ynew, K[6], &k);
+            w.nfev++;
+        }
+        if (status == CRANE_OK && all_finite(ynew, ny)) {
+            err = 0;
+            for (int i = 0; i < ny; i++) {
+                double e = 0;
+                for (int p = 0; p < 7; p++) e += RK_E[p] * K[p][i];
+                const double sc = m->atol + m->rtol * fmax(fabs(w.y[i]), fabs(ynew[i]));
+                const double r = fabs(hs * e) / sc;
+                if (r > err) err = r;
+            }
+            if (!isfinite(err)) err = INFINITY;
+        }
+        if (err <= 1) {
+            const double fac = err == 0 ? 5 : fmin(5, 0.9 * pow(err, -0.2));
+            w.t = last ? t_end : w.t + hs;
+            memcpy(w.y, ynew, (size_t)ny * sizeof(double));
+            memcpy(K[0], K[6], (size_t)ny * sizeof(double));
+            w.nstep++;
+            /* keep the lug distance exact */
+            double pos[3], vel[3], Phiq[MAXN], Phi, Phid, rc;
+            drives_at(drv0, acc, w.t - t0, pos, vel);
+            kinematics(m, pos, vel, acc, w.y, w.y + n, &k);
+            constraint(m, &k, Phiq, &Phi, &Phid, &rc);
+            if (fabs(Phi) > 1e-13 * m->d * m->d || fabs(Phid) > 1e-12 * m->d * m->d) {
+                if ((status = project(m, pos, vel, acc, w.y, w.y + n, &k))) return status;
+                have_k0 = 0;
+            }
+            for (int r = 0; r < 2; r++) {
+                const int ix = 2 * m->N + 2 * m->M + 2 * r;
+                if (fabs(w.y[ix]) > m->theta_max || fabs(w.y[ix + 1]) > m->theta_max)
+                    return CRANE_SWING_OVER;
+            }
+            if (!last || hs >= h) h = hs * fac;
+            /* a short final step says nothing about the step the dynamics allow */
+            else if (fac < 1) h = hs * fac;
+        } else {
+            w.nreject++;
+            h = hs * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.2);
+            if (h < 1e-14 * (1 + fabs(w.t))) return CRANE_STEP_UNDERFLOW;
+        }
+    }
+    double pos[3], vel[3];
+    drives_at(drv0, acc, t_end - t0, pos, vel);
+    for (int i = 0; i < 3; i++) { w.drv[2 * i] = pos[i]; w.drv[2 * i + 1] = vel[i]; }
+    w.t = t_end;
+    w.h = h;
+    if (!all_finite(w.y, ny) || !all_finite(w.drv, 6)) return CRANE_NONFINITE;
+    *s = w;
+    return CRANE_OK;
+}
+
+/* ----------------------------------------------------------------- outputs */
+
+#define CRANE_NOUT 28
+
+/* Outputs in the order of crane/outputs.py. acc: the drive accelerations acting now
+ * (they enter the constraint force). */
+int crane_outputs(const crane_model *m, const crane_state *s, const double *acc, double *out)
+{
+    const int N = m->N, M = m->M, n = m->n, nb = m->nb;
+    const double *q = s->y, *qd = s->y + n;
+    double pos[3] = {s->drv[0], s->drv[2], s->drv[4]};
+    double vel[3] = {s->drv[1], s->drv[3], s->drv[5]};
+    double qdd[MAXN], lam;
+    crane_kin k;
+    int status = accelerations(m, pos, vel, acc, q, qd, qdd, &lam, &k);
+    out[0] = pos[0]; out[1] = vel[0];
+    out[2] = pos[1]; out[3] = vel[1];
+    out[4] = pos[2]; out[5] = vel[2];
+    for (int i = 0; i < 4; i++) out[6 + i] = q[2 * N + 2 * M + i];
+    for (int r = 0; r < 2; r++) {
+        const crane_rope *rp = &m->rope[r];
+        const int off = 2 * N + r * M;
+        double stretch = 0, tension = rp->P0;
+        for (int j = 0; j < M; j++) {
+            stretch += rp->fend[1 + j] * q[off + j];
+            tension += rp->EAdphi0[j] * (q[off + j] + rp->tau * qd[off + j]);
+        }
+        out[10 + r] = stretch;
+        out[12 + r] = tension;
+    }
+    double dp[3], len = 0;
+    for (int i = 0; i < 3; i++) {
+        out[14 + i] = 0.5 * (k.p[0][i] + k.p[1][i]);
+        dp[i] = k.p[1][i] - k.p[0][i];
+        len += dp[i] * dp[i];
+    }
+    len = sqrt(len);
+    out[17] = asin(fmax(-1, fmin(1, -dp[2] / len)));
+    out[18] = atan2(dp[1], dp[0]);
+    out[19] = status == CRANE_OK ? 2 * lam * m->d : NAN;
+    double wm = 0, vm = 0;
+    for (int i = 0; i < N; i++) { wm += q[i] * m->sin_mid[i]; vm += q[N + i] * m->sin_mid[i]; }
+    out[20] = k.w[0]; out[21] = k.w[1]; out[22] = wm;
+    out[23] = k.v[0]; out[24] = k.v[1]; out[25] = vm;
+
+    /* energy: kinetic from the basis velocities, potential from the basis positions */
+    double T = 0.5 * m->mu * (m->L * vel[0] * vel[0]), U = 0;
+    for (int i = 0; i < N; i++) {
+        T += m->mu * vel[0] * qd[N + i] * m->ints[i]
+             + 0.5 * m->mgir * (qd[i] * qd[i] + qd[N + i] * qd[N + i]);
+        U += 0.5 * (m->Ka[i] * q[i] * q[i] + m->Kb[i] * q[N + i] * q[N + i]);
+    }
+    for (int r = 0; r < 2; r++) {
+        const crane_rope *rp = &m->rope[r];
+        for (int a = 0; a < nb; a++) {
+            for (int b = 0; b < nb; b++) {
+                const double wab = rp->W[a * MAXB + b];
+                T += 0.5 * wab * (k.V[r][a][0] * k.V[r][b][0] + k.V[r][a][1] * k.V[r][b][1]
+                                  + k.V[r][a][2] * k.V[r][b][2]);
+            }
+            U -= m->g * rp->wg[a] * k.P[r][a][2];
+        }
+        const int off = 2 * N + r * M;
+        for (int j = 0; j < M; j++) {
+            U += rp->F[j] * q[off + j];
+            for (int i = 0; i < M; i++) U += 0.5 * q[off + j] * rp->K[j * MAXM + i] * q[off + i];
+        }
+    }
+    for (int r = 0; r < 2; r++)
+        for (int l = 0; l < 2; l++)
+            T += 0.5 * m->C[2 * r + l] * (k.vp[r][0] * k.vp[l][0] + k.vp[r][1] * k.vp[l][1]
+                                          + k.vp[r][2] * k.vp[l][2]);
+    U -= m->mp * m->g * out[16];
+    out[26] = T + U;
+    out[27] = len - m->d;
+    return status;
+}
+
+/* --------------------------------------------------- pieces for Python's statics */
+
+/* Generalized force f (at rest if qd = 0), constraint value and gradient, and the
+ * mass matrix, at drives (pos, vel, acc). Used by the equilibrium solve and the tests. */
+int crane_equations(const crane_model *m, const double *pos, const double *vel,
+                    const double *acc, const double *q, const double *qd, double *Mm,
+                    double *f, double *Phiq, double *Phi)
+{
+    crane_kin k;
+    double Phid, rc;
+    kinematics(m, pos, vel, acc, q, qd, &k);
+    assemble(m, &k, acc, q, qd, Mm, f);
+    constraint(m, &k, Phiq, Phi, &Phid, &rc);
+    return CRANE_OK;
+}
+
+/* q'' and the multiplier at a state, for tests against an independent derivation */
+int crane_accelerations(const crane_model *m, const double *pos, const double *vel,
+                        const double *acc, const double *q, const double *qd, double *qdd,
+                        double *lambda)
+{
+    crane_kin k;
+    return accelerations(m, pos, vel, acc, q, qd, qdd, lambda, &k);
+}
+
+int crane_sizes(int *sizes)
+{
+    sizes[0] = (int)sizeof(crane_model);
+    sizes[1] = (int)sizeof(crane_state);
+    sizes[2] = MAXM;
+    sizes[3] = CRANE_NOUT;
+    return 0;
+}
