@@ -1,0 +1,112 @@
+# Python side of the FMU binary (fmi2_python.c).  The C file embeds this source and runs it
+# once per loaded binary in a private namespace (it is not importable and cannot collide with
+# another FMU's copy).  It drives pythonfmu's Fmi2Slave protocol the way pythonfmu's own
+# wrapper does: resources/ goes on sys.path, resources/slavemodule.txt names the module, the
+# slave class is the Fmi2Slave subclass of that module with the longest MRO (the rule of
+# pythonfmu's builder), and it is constructed with instance_name, resources and visible.
+import os
+import sys
+import traceback
+
+
+def add_paths(paths):
+    """Make the recorded interpreter's sys.path entries (site-packages of its venv, user site,
+    PYTHONPATH at build time) visible; only used when this binary started the interpreter."""
+    import site
+
+    for p in paths:
+        if p and p not in sys.path and os.path.isdir(p):
+            site.addsitedir(p)
+
+
+def _is_slave_class(obj):
+    if not isinstance(obj, type):
+        return False
+    if getattr(obj, "__abstractmethods__", None):
+        return False
+    for base in obj.__mro__[1:]:
+        if base.__name__ == "Fmi2Slave" and base.__module__.endswith("fmi2slave"):
+            return True
+    return False
+
+
+_classes = {}
+
+
+def load_class(resources):
+    """The slave class of the FMU whose resources folder is `resources`."""
+    cls = _classes.get(resources)
+    if cls is not None:
+        return cls
+    if resources not in sys.path:
+        sys.path.insert(0, resources)
+    with open(os.path.join(resources, "slavemodule.txt"), encoding="utf-8") as f:
+        module_name = f.readline().strip()
+    if not module_name:
+        raise RuntimeError("resources/slavemodule.txt is empty")
+    import importlib
+
+    module = importlib.import_module(module_name)
+    found = {}
+    for name in dir(module):
+        obj = getattr(module, name)
+        if _is_slave_class(obj):
+            found[obj] = len(obj.__mro__)
+    if not found:
+        raise RuntimeError("module %r defines no concrete subclass of pythonfmu's Fmi2Slave" % module_name)
+    longest = max(found.values())
+    best = [c for c, n in found.items() if n == longest]
+    if len(best) > 1:
+        raise RuntimeError("module %r: no unique Fmi2Slave subclass (%s)"
+                           % (module_name, ", ".join(c.__name__ for c in best)))
+    _classes[resources] = best[0]
+    return best[0]
+
+
+def create(cls, instance_name, resources, visible):
+    slave = cls(instance_name=instance_name, resources=resources, visible=bool(visible))
+    return slave, slave._get_log_queue()
+
+
+def drain(queue):
+    """Take the slave's queued LogMsg objects as (status, category, message) tuples."""
+    out = []
+    for m in list(queue):
+        try:
+            status = int(getattr(m, "status", 0))
+        except Exception:
+            status = 0
+        category = getattr(m, "category", None)
+        out.append((status, "" if category is None else str(category), str(getattr(m, "msg", m))))
+    del queue[:]
+    return out
+
+
+def describe(etype, value, tb, with_traceback):
+    """One line "Type: message" (and where it was raised); the full traceback on request."""
+    if etype is None:
+        return "unknown Python error"
+    name = getattr(etype, "__qualname__", None) or getattr(etype, "__name__", str(etype))
+    module = getattr(etype, "__module__", "builtins")
+    if module not in ("builtins", "__main__"):
+        name = module + "." + name
+    text = str(value) if value is not None else ""
+    line = "%s: %s" % (name, text) if text else name
+    if tb is not None:
+        frames = traceback.extract_tb(tb)
+        if frames:
+            last = frames[-1]
+            line += " (raised at %s:%d in %s)" % (os.path.basename(last.filename), last.lineno, last.name)
+        if with_traceback:
+            line += "\n" + "".join(traceback.format_exception(etype, value, tb)).rstrip()
+    return line
+
+
+def flush_streams():
+    for s in (sys.stdout, sys.stderr):
+        try:
+            if s is not None:
+                s.flush()
+        except Exception:
+            pass
+

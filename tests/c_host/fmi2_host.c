@@ -1,0 +1,367 @@
+/*
+ * A minimal FMI 2.0 co-simulation host in plain C, with no Python in it: what OMSimulator,
+ * the FMI compliance checker or any C/C++ simulation tool does with an FMU, reduced to the
+ * calls that matter.  Used by tests/test_c_host.py.
+ *
+ *   fmi2_host [options] FMU_OR_FOLDER
+ *     FMU_OR_FOLDER        an extracted FMU folder, or an .fmu file (unpacked with unzip)
+ *     --stop T             stop time (default 10)
+ *     --step H             communication step (default 0.01)
+ *     --inputs FILE        CSV: a header of input names, then one row per step (the values
+ *                          set before that step; the last row is held)
+ *     --set NAME=VALUE     set a Real/Integer/Boolean variable of instance 1 before init
+ *     --set2 NAME=VALUE    the same for instance 2
+ *     --instances N        1 or 2 instances, stepped interleaved (default 1)
+ *     --logging            instantiate with loggingOn = fmi2True
+ *     --tolerate-errors    when fmi2DoStep does not return fmi2OK: print STEP_STATUS, call
+ *                          fmi2Reset (print RESET_STATUS), stop stepping that instance only
+ *
+ * Output (stdout): "# name,name,..." then, per instance and communication point,
+ * "i,t,v1,v2,..." with every Real output in modelDescription order, %.17g.
+ * Log messages go to stderr as "LOG <instance> <status> <category>: <message>".
+ * Exit status: 0 ok, 2 usage, 3 fmi2Instantiate failed, 4 another FMI call failed.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+typedef void *fmi2Component;
+typedef void *fmi2ComponentEnvironment;
+typedef unsigned int fmi2ValueReference;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef const char *fmi2String;
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
+typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
+typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+typedef struct {
+    fmi2CallbackLogger logger;
+    void *(*allocateMemory)(size_t, size_t);
+    void (*freeMemory)(void *);
+    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
+    fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+static struct {
+    fmi2Component (*Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String, const fmi2CallbackFunctions *,
+                                 fmi2Boolean, fmi2Boolean);
+    void (*FreeInstance)(fmi2Component);
+    fmi2Status (*SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
+    fmi2Status (*EnterInitializationMode)(fmi2Component);
+    fmi2Status (*ExitInitializationMode)(fmi2Component);
+    fmi2Status (*Terminate)(fmi2Component);
+    fmi2Status (*Reset)(fmi2Component);
+    fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+    fmi2Status (*GetReal)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
+    fmi2Status (*SetReal)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Real[]);
+    fmi2Status (*SetInteger)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Integer[]);
+    fmi2Status (*SetBoolean)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Boolean[]);
+} fmi;
+
+static const char *status_name(fmi2Status s)
+{
+    static const char *n[] = {"fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending"};
+    return (s >= 0 && s <= fmi2Pending) ? n[s] : "?";
+}
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...)
+{
+    (void)env;
+    char buf[16384];
+    va_list ap;
+    va_start(ap, message);
+    vsnprintf(buf, sizeof buf, message ? message : "", ap);
+    va_end(ap);
+    fprintf(stderr, "LOG %s %s %s: %s\n", name ? name : "", status_name(status), category ? category : "", buf);
+    fflush(stderr);
+}
+
+/* ---- modelDescription.xml, just enough of it ---- */
+
+typedef struct {
+    char name[256];
+    unsigned vr;
+    char causality[32];
+    char type[16];
+} Var;
+
+static Var vars[4096];
+static int nvars;
+static char guid[256], model_id[256];
+
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *b = malloc((size_t)n + 1);
+    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) { free(b); b = NULL; }
+    if (b) b[n] = 0;
+    fclose(f);
+    return b;
+}
+
+/* attribute `key` of the tag starting at tag (up to its '>') */
+static int attr(const char *tag, const char *key, char *out, size_t cap)
+{
+    const char *end = strchr(tag, '>');
+    char pat[64];
+    snprintf(pat, sizeof pat, " %s=\"", key);
+    const char *p = strstr(tag, pat);
+    if (!p || (end && p > end)) return 0;
+    p += strlen(pat);
+    const char *q = strchr(p, '"');
+    if (!q) return 0;
+    size_t n = (size_t)(q - p) < cap - 1 ? (size_t)(q - p) : cap - 1;
+    memcpy(out, p, n);
+    out[n] = 0;
+    return 1;
+}
+
+static int parse_model_description(const char *path)
+{
+    char *xml = slurp(path);
+    if (!xml) return -1;
+    const char *root = strstr(xml, "<fmiModelDescription");
+    const char *cs = strstr(xml, "<CoSimulation");
+    if (!root || !cs || !attr(root, "guid", guid, sizeof guid) || !attr(cs, "modelIdentifier", model_id, sizeof model_id)) {
+        free(xml);
+        return -1;
+    }
+    for (const char *p = strstr(xml, "<ScalarVariable"); p && nvars < 4096; p = strstr(p + 1, "<ScalarVariable")) {
+        Var *v = &vars[nvars];
+        char vr[32] = "";
+        if (!attr(p, "name", v->name, sizeof v->name) || !attr(p, "valueReference", vr, sizeof vr)) continue;
+        v->vr = (unsigned)strtoul(vr, NULL, 10);
+        if (!attr(p, "causality", v->causality, sizeof v->causality)) strcpy(v->causality, "local");
+        const char *types[] = {"Real", "Integer", "Boolean", "String", "Enumeration"};
+        const char *best = NULL;
+        for (int i = 0; i < 5; i++) {
+            char pat[32];
+            snprintf(pat, sizeof pat, "<%s", types[i]);
+            const char *t = strstr(p, pat);
+            if (t && (!best || t < best)) { best = t; strcpy(v->type, types[i]); }
+        }
+        nvars++;
+    }
+    free(xml);
+    return 0;
+}
+
+static Var *find_var(const char *name)
+{
+    for (int i = 0; i < nvars; i++)
+        if (strcmp(vars[i].name, name) == 0) return &vars[i];
+    return NULL;
+}
+
+/* ---- inputs ---- */
+
+static int ninputs, nrows;
+static unsigned input_vr[64];
+static double *rows;
+
+static int read_inputs(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) return -1;
+    char line[65536];
+    if (!fgets(line, sizeof line, f)) { fclose(f); return -1; }
+    for (char *tok = strtok(line, ",\r\n"); tok; tok = strtok(NULL, ",\r\n")) {
+        Var *v = find_var(tok);
+        if (!v || strcmp(v->type, "Real") != 0 || ninputs >= 64) {
+            fprintf(stderr, "unknown Real input %s\n", tok);
+            fclose(f);
+            return -1;
+        }
+        input_vr[ninputs++] = v->vr;
+    }
+    size_t cap = 1024;
+    rows = malloc(cap * ninputs * sizeof(double));
+    while (fgets(line, sizeof line, f)) {
+        if ((size_t)nrows >= cap) { cap *= 2; rows = realloc(rows, cap * ninputs * sizeof(double)); }
+        char *s = line;
+        for (int j = 0; j < ninputs; j++) {
+            rows[nrows * ninputs + j] = strtod(s, &s);
+            if (*s == ',') s++;
+        }
+        nrows++;
+    }
+    fclose(f);
+    return 0;
+}
+
+/* ---- main ---- */
+
+static int set_value(fmi2Component c, const char *assignment)
+{
+    char name[256];
+    const char *eq = strchr(assignment, '=');
+    if (!eq || (size_t)(eq - assignment) >= sizeof name) return -1;
+    memcpy(name, assignment, (size_t)(eq - assignment));
+    name[eq - assignment] = 0;
+    Var *v = find_var(name);
+    if (!v) { fprintf(stderr, "no variable %s\n", name); return -1; }
+    if (strcmp(v->type, "Real") == 0) {
+        double x = strtod(eq + 1, NULL);
+        return fmi.SetReal(c, &v->vr, 1, &x) == fmi2OK ? 0 : -1;
+    }
+    if (strcmp(v->type, "Integer") == 0) {
+        int x = atoi(eq + 1);
+        return fmi.SetInteger(c, &v->vr, 1, &x) == fmi2OK ? 0 : -1;
+    }
+    if (strcmp(v->type, "Boolean") == 0) {
+        int x = strcmp(eq + 1, "true") == 0 || strcmp(eq + 1, "1") == 0;
+        return fmi.SetBoolean(c, &v->vr, 1, &x) == fmi2OK ? 0 : -1;
+    }
+    return -1;
+}
+
+#define LOAD(field, sym)                                                               \
+    do {                                                                               \
+        *(void **)&fmi.field = dlsym(lib, sym);                                        \
+        if (!fmi.field) { fprintf(stderr, "%s missing: %s\n", sym, dlerror()); return 4; } \
+    } while (0)
+
+int main(int argc, char **argv)
+{
+    double stop = 10.0, step = 0.01;
+    const char *inputs = NULL, *fmu = NULL;
+    const char *sets[2][64];
+    int nsets[2] = {0, 0}, ninst = 1, logging = 0, tolerate = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--stop") && i + 1 < argc) stop = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--step") && i + 1 < argc) step = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--inputs") && i + 1 < argc) inputs = argv[++i];
+        else if (!strcmp(argv[i], "--set") && i + 1 < argc && nsets[0] < 64) sets[0][nsets[0]++] = argv[++i];
+        else if (!strcmp(argv[i], "--set2") && i + 1 < argc && nsets[1] < 64) sets[1][nsets[1]++] = argv[++i];
+        else if (!strcmp(argv[i], "--instances") && i + 1 < argc) ninst = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--logging")) logging = 1;
+        else if (!strcmp(argv[i], "--tolerate-errors")) tolerate = 1;
+        else if (argv[i][0] != '-' && !fmu) fmu = argv[i];
+        else { fprintf(stderr, "bad argument %s\n", argv[i]); return 2; }
+    }
+    if (!fmu || ninst < 1 || ninst > 2) { fprintf(stderr, "usage: fmi2_host [options] FMU_OR_FOLDER\n"); return 2; }
+
+    char dir[4096];
+    size_t len = strlen(fmu);
+    if (len > 4 && strcmp(fmu + len - 4, ".fmu") == 0) {
+        char tmpl[] = "/tmp/fmi2_host_XXXXXX";
+        if (!mkdtemp(tmpl)) { perror("mkdtemp"); return 4; }
+        snprintf(dir, sizeof dir, "%s", tmpl);
+        pid_t pid = fork();
+        if (pid == 0) {
+            execlp("unzip", "unzip", "-q", "-o", fmu, "-d", dir, (char *)NULL);
+            _exit(127);
+        }
+        int st = 0;
+        waitpid(pid, &st, 0);
+        if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) { fprintf(stderr, "unzip %s failed\n", fmu); return 4; }
+    } else if (!realpath(fmu, dir)) {
+        perror(fmu);
+        return 2;
+    }
+
+    char path[8192];
+    snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
+    if (parse_model_description(path) != 0) { fprintf(stderr, "cannot read %s\n", path); return 4; }
+    if (inputs && read_inputs(inputs) != 0) { fprintf(stderr, "cannot read inputs %s\n", inputs); return 2; }
+
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, model_id);
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) { fprintf(stderr, "dlopen failed: %s\n", dlerror()); return 4; }
+    LOAD(Instantiate, "fmi2Instantiate");
+    LOAD(FreeInstance, "fmi2FreeInstance");
+    LOAD(SetupExperiment, "fmi2SetupExperiment");
+    LOAD(EnterInitializationMode, "fmi2EnterInitializationMode");
+    LOAD(ExitInitializationMode, "fmi2ExitInitializationMode");
+    LOAD(Terminate, "fmi2Terminate");
+    LOAD(Reset, "fmi2Reset");
+    LOAD(DoStep, "fmi2DoStep");
+    LOAD(GetReal, "fmi2GetReal");
+    LOAD(SetReal, "fmi2SetReal");
+    LOAD(SetInteger, "fmi2SetInteger");
+    LOAD(SetBoolean, "fmi2SetBoolean");
+
+    unsigned out_vr[4096];
+    int nout = 0;
+    printf("# ");
+    for (int i = 0; i < nvars; i++)
+        if (!strcmp(vars[i].causality, "output") && !strcmp(vars[i].type, "Real")) {
+            printf("%s%s", nout ? "," : "", vars[i].name);
+            out_vr[nout++] = vars[i].vr;
+        }
+    printf("\n");
+
+    char uri[8300];
+    snprintf(uri, sizeof uri, "file://%s/resources", dir);
+    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c[2] = {NULL, NULL};
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (int k = 0; k < ninst; k++) {
+        char name[32];
+        snprintf(name, sizeof name, "inst%d", k + 1);
+        c[k] = fmi.Instantiate(name, fmi2CoSimulation, guid, uri, &cb, 0, logging);
+        if (!c[k]) {
+            printf("INSTANTIATE_FAILED %s\n", name);
+            fflush(stdout);
+            return 3;
+        }
+        for (int j = 0; j < nsets[k]; j++)
+            if (set_value(c[k], sets[k][j]) != 0) { fprintf(stderr, "cannot set %s\n", sets[k][j]); return 4; }
+        if (fmi.SetupExperiment(c[k], 0, 0.0, 0.0, 1, stop) > fmi2Warning ||
+            fmi.EnterInitializationMode(c[k]) > fmi2Warning || fmi.ExitInitializationMode(c[k]) > fmi2Warning) {
+            printf("INIT_FAILED %s\n", name);
+            return 4;
+        }
+    }
+    double y[4096];
+    long nsteps = (long)(stop / step + 0.5);
+    int rc = 0, alive[2] = {1, 1};
+    for (long n = 0; n <= nsteps && rc == 0; n++) {
+        double t = n * step;
+        for (int k = 0; k < ninst && rc == 0; k++) {
+            if (!alive[k]) continue;
+            if (fmi.GetReal(c[k], out_vr, (size_t)nout, y) > fmi2Warning) { printf("GETREAL_FAILED\n"); rc = 4; break; }
+            printf("%d,%.17g", k + 1, t);
+            for (int j = 0; j < nout; j++) printf(",%.17g", y[j]);
+            printf("\n");
+            if (n == nsteps) continue;
+            if (ninputs) {
+                long r = n < nrows ? n : nrows - 1;
+                if (r >= 0 && fmi.SetReal(c[k], input_vr, (size_t)ninputs, rows + r * ninputs) > fmi2Warning) {
+                    printf("SETREAL_FAILED\n");
+                    rc = 4;
+                    break;
+                }
+            }
+            fmi2Status s = fmi.DoStep(c[k], t, step, 1);
+            if (s != fmi2OK) {
+                printf("STEP_STATUS %d %.17g %s\n", k + 1, t, status_name(s));
+                if (!tolerate) { rc = 4; break; }
+                alive[k] = 0;
+                printf("RESET_STATUS %d %s\n", k + 1, status_name(fmi.Reset(c[k])));
+            }
+        }
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    for (int k = 0; k < ninst; k++) {
+        fmi.Terminate(c[k]);
+        fmi.FreeInstance(c[k]);
+    }
+    printf("DONE %.3f\n", (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec));
+    fflush(stdout);
+    return rc;
+}
