@@ -20,6 +20,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 SOURCE = HERE / "kernel.c"
+SOURCES = (SOURCE, HERE / "dop853.h")
 MAXM = 10
 MAXB = MAXM + 2
 MAXN = 4 * MAXM + 4
@@ -85,7 +86,10 @@ STATUS = {
 
 
 def _library_name() -> str:
-    tag = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]
+    digest = hashlib.sha256()
+    for path in SOURCES:
+        digest.update(path.read_bytes())
+    tag = digest.hexdigest()[:16]
     suffix = ".dll" if sys.platform == "win32" else ".dylib" if sys.platform == "darwin" else ".so"
     return f"_kernel-{platform.machine()}-{tag}{suffix}"
 

@@ -369,19 +369,8 @@ static int project(const crane_model *m, const double *pos, const double *vel,
 
 /* ------------------------------------------------------------------ integrator */
 
-/* Dormand-Prince 5(4) (the tableau of scipy's RK45; E = b - b_hat incl. the FSAL stage) */
-static const double RK_C[7] = {0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1, 1};
-static const double RK_A[6][5] = {
-    {0},
-    {1.0 / 5},
-    {3.0 / 40, 9.0 / 40},
-    {44.0 / 45, -56.0 / 15, 32.0 / 9},
-    {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
-    {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656}};
-static const double RK_B[6] = {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
-                               11.0 / 84};
-static const double RK_E[7] = {-71.0 / 57600, 0, 71.0 / 16695, -71.0 / 1920,
-                               17253.0 / 339200, -22.0 / 525, 1.0 / 40};
+/* Dormand-Prince 8(5,3): error from the embedded 5th- and 3rd-order estimates */
+#include "dop853.h"
 
 static int all_finite(const double *x, int n)
 {
@@ -397,10 +386,10 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
     const int n = m->n, ny = 2 * n;
     crane_state w = *s;
     crane_kin k;
-    double K[7][MAXY], ytmp[MAXY], ynew[MAXY];
+    double K[DOP_S + 1][MAXY], ytmp[MAXY], ynew[MAXY];
     const double t0 = w.t;
     const double drv0[6] = {w.drv[0], w.drv[1], w.drv[2], w.drv[3], w.drv[4], w.drv[5]};
-    int have_k0 = 0, status;
+    int have_k0 = 0, status = CRANE_OK;
     if (!all_finite(acc, 3)) return CRANE_NONFINITE;
     if (!(t_end >= t0)) return CRANE_NONFINITE;
     double h = w.h > 0 ? w.h : 1e-3;
@@ -410,50 +399,51 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
         if (h > m->h_max) h = m->h_max;
         int last = 0;
         double hs = h;
-        if (w.t + hs >= t_end || w.t + 1.01 * hs >= t_end) { hs = t_end - w.t; last = 1; }
-        if (hs < 1e-14 * (1 + fabs(w.t)) && !last) return CRANE_STEP_UNDERFLOW;
+        if (w.t + 1.01 * hs >= t_end) { hs = t_end - w.t; last = 1; }
         const double tau = w.t - t0;
         if (!have_k0) {
             if ((status = rhs(m, drv0, acc, tau, w.y, K[0], &k))) return status;
             w.nfev++;
             have_k0 = 1;
         }
-        for (int st = 1; st < 6; st++) {
+        for (int st = 1; st < DOP_S; st++) {
             for (int i = 0; i < ny; i++) {
                 double sum = 0;
-                for (int p = 0; p < st; p++) sum += RK_A[st][p] * K[p][i];
+                for (int p = 0; p < st; p++) sum += DOP_A[st][p] * K[p][i];
                 ytmp[i] = w.y[i] + hs * sum;
             }
-            status = rhs(m, drv0, acc, tau + RK_C[st] * hs, ytmp, K[st], &k);
+            status = rhs(m, drv0, acc, tau + DOP_C[st] * hs, ytmp, K[st], &k);
             w.nfev++;
-            if (status == CRANE_SINGULAR_MASS || status == CRANE_SINGULAR_CONSTRAINT) break;
+            if (status) break;
         }
         double err = INFINITY;
         if (status == CRANE_OK) {
             for (int i = 0; i < ny; i++) {
                 double sum = 0;
-                for (int p = 0; p < 6; p++) sum += RK_B[p] * K[p][i];
+                for (int p = 0; p < DOP_S; p++) sum += DOP_B[p] * K[p][i];
                 ynew[i] = w.y[i] + hs * sum;
             }
-            status = rhs(m, drv0, acc, tau + hs, ynew, K[6], &k);
+            status = rhs(m, drv0, acc, tau + hs, ynew, K[DOP_S], &k);
             w.nfev++;
         }
         if (status == CRANE_OK && all_finite(ynew, ny)) {
-            err = 0;
+            double e5 = 0, e3 = 0;
             for (int i = 0; i < ny; i++) {
-                double e = 0;
-                for (int p = 0; p < 7; p++) e += RK_E[p] * K[p][i];
+                double s5 = 0, s3 = 0;
+                for (int p = 0; p <= DOP_S; p++) { s5 += DOP_E5[p] * K[p][i]; s3 += DOP_E3[p] * K[p][i]; }
                 const double sc = m->atol + m->rtol * fmax(fabs(w.y[i]), fabs(ynew[i]));
-                const double r = fabs(hs * e) / sc;
-                if (r > err) err = r;
+                s5 = fabs(s5) / sc; s3 = fabs(s3) / sc;
+                if (s5 > e5) e5 = s5;
+                if (s3 > e3) e3 = s3;
             }
+            err = (e5 == 0 && e3 == 0) ? 0 : hs * e5 * e5 / sqrt(e5 * e5 + 0.01 * e3 * e3);
             if (!isfinite(err)) err = INFINITY;
         }
         if (err <= 1) {
-            const double fac = err == 0 ? 5 : fmin(5, 0.9 * pow(err, -0.2));
+            const double fac = err == 0 ? 5 : fmin(5, 0.9 * pow(err, -1.0 / 8));
             w.t = last ? t_end : w.t + hs;
             memcpy(w.y, ynew, (size_t)ny * sizeof(double));
-            memcpy(K[0], K[6], (size_t)ny * sizeof(double));
+            memcpy(K[0], K[DOP_S], (size_t)ny * sizeof(double));
             w.nstep++;
             /* keep the lug distance exact */
             double pos[3], vel[3], Phiq[MAXN], Phi, Phid, rc;
@@ -474,7 +464,7 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
             else if (fac < 1) h = hs * fac;
         } else {
             w.nreject++;
-            h = hs * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.2);
+            h = hs * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -1.0 / 8)) : 0.2);
             if (h < 1e-14 * (1 + fabs(w.t))) return CRANE_STEP_UNDERFLOW;
         }
     }
