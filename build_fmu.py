@@ -1,0 +1,366 @@
+"""Build the FMI 2.0 co-simulation FMU ``dist/ElasticDualTrolleyCrane.fmu``.
+
+    python build_fmu.py [--out DIR]
+
+The FMU is built with pythonfmu from ``fmu_src/ElasticDualTrolleyCrane.py`` (the slave) and
+the model package ``fmu_src/crane`` (bundled whole: its ``.py`` files and its ``native/``
+kernel, compiled here first). pythonfmu's ``modelDescription.xml`` is then completed: the
+model's metadata, a ``DefaultExperiment``, SI units in ``UnitDefinitions`` (``deg`` as the
+display unit of angles), exact start values and ``ModelStructure/InitialUnknowns``; names,
+units, start values and descriptions come from the tables of ``crane`` (``PARAMETERS``,
+``INPUTS``, ``OUTPUTS``), never from a copy here. The result is checked with
+``fmpy.validate_fmu``.
+
+Library use (the scenario runner rebuilds a missing or stale FMU)::
+
+    import build_fmu
+    if build_fmu.is_stale(path):
+        path = build_fmu.build(path.parent)
+
+``build`` runs pythonfmu in a child process: pythonfmu imports the slave module into the
+process that builds, and a Python process imports an FMU's slave module only once, so a
+process that built the FMU in-process would afterwards run the source tree's slave instead
+of the one inside the FMU it loads.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+ROOT = Path(__file__).resolve().parent
+SRC = ROOT / "fmu_src"
+MODEL_IDENTIFIER = "ElasticDualTrolleyCrane"
+SLAVE_FILE = SRC / f"{MODEL_IDENTIFIER}.py"
+CRANE_DIR = SRC / "crane"
+FMU_BINARY_DIR = ROOT / "fmu_binary"
+DEFAULT_OUT = ROOT / "dist"
+FMU_FILENAME = f"{MODEL_IDENTIFIER}.fmu"
+
+DESCRIPTION = ("Elastic dual-trolley overhead crane (Yao et al. 2021): flexible girder, elastic "
+               "ropes and a rigid cargo hanging from two trolleys, driven by the girder's and "
+               "the trolleys' accelerations")
+AUTHOR = "Elastic dual-trolley crane project"
+DEFAULT_VERSION = "0.1.0"
+DEFAULT_LICENSE = "MIT"
+DEFAULT_EXPERIMENT = {"startTime": "0.0", "stopTime": "60.0", "stepSize": "0.01"}
+
+# Files of the source tree that never go into the FMU.
+_IGNORED = shutil.ignore_patterns("__pycache__", "*.pyc", "*.pyo", ".*")
+
+# SI base units of FMI 2.0 <BaseUnit>, and the derived units the tables may use.
+_BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+_DERIVED = {
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "Hz": {"s": -1},
+    "1": {},
+}
+# Display units: name -> (unit it displays, factor, offset); display = factor * value + offset.
+_DISPLAY_UNITS = {"rad": ("deg", 180.0 / 3.141592653589793, 0.0)}
+
+
+class BuildError(RuntimeError):
+    """The FMU could not be built, or what was built is not a valid FMU."""
+
+
+# --------------------------------------------------------------------------- units
+
+def unit_exponents(unit: str) -> dict[str, int]:
+    """SI base-unit exponents of a unit string such as ``"N.m2"`` or ``"m/s2"``.
+
+    Factors are joined by ``.`` and may carry an integer exponent (``m2``, ``s-1``); a ``/``
+    puts every factor after it in the denominator. ``"1"`` is dimensionless.
+    """
+    exponents: dict[str, int] = {}
+    sign = 1
+    for token in re.split(r"([./])", unit):
+        if token == "/":
+            sign = -1
+            continue
+        if token in (".", ""):
+            continue
+        match = re.fullmatch(r"([A-Za-z]+|1)(-?\d+)?", token)
+        if not match:
+            raise BuildError(f"cannot parse unit {unit!r} (factor {token!r})")
+        symbol, power = match.group(1), int(match.group(2) or 1)
+        if symbol in _BASE_UNITS:
+            parts = {symbol: 1}
+        elif symbol in _DERIVED:
+            parts = _DERIVED[symbol]
+        else:
+            raise BuildError(f"unit {unit!r}: unknown symbol {symbol!r}; add it to build_fmu._DERIVED")
+        for base, e in parts.items():
+            exponents[base] = exponents.get(base, 0) + sign * power * e
+    return {b: e for b, e in exponents.items() if e}
+
+
+def unit_definitions(units) -> ET.Element:
+    node = ET.Element("UnitDefinitions")
+    for unit in sorted(set(units)):
+        u = ET.SubElement(node, "Unit", name=unit)
+        exps = unit_exponents(unit)
+        ET.SubElement(u, "BaseUnit", {b: str(exps[b]) for b in _BASE_UNITS if b in exps})
+        if unit in _DISPLAY_UNITS:
+            name, factor, offset = _DISPLAY_UNITS[unit]
+            attrib = {"name": name, "factor": repr(factor)}
+            if offset:
+                attrib["offset"] = repr(offset)
+            ET.SubElement(u, "DisplayUnit", attrib)
+    return node
+
+
+# --------------------------------------------------------------------------- metadata
+
+def _project_metadata() -> dict[str, str]:
+    """version, license and description from pyproject.toml (falls back to the defaults)."""
+    meta = {"version": DEFAULT_VERSION, "license": DEFAULT_LICENSE}
+    try:
+        import tomllib
+        project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    except Exception:  # no pyproject.toml next to this file (installed copy) or Python < 3.11
+        return meta
+    meta["version"] = str(project.get("version", meta["version"]))
+    lic = project.get("license")
+    if isinstance(lic, dict) and "text" in lic:
+        meta["license"] = str(lic["text"])
+    elif isinstance(lic, str):
+        meta["license"] = lic
+    authors = project.get("authors")
+    if authors:
+        meta["author"] = ", ".join(a.get("name", a.get("email", "")) for a in authors)
+    return meta
+
+
+def _variable_table(crane_pkg_parent: Path):
+    """name -> (unit, description, Spec-or-None) from the bundled copy of ``crane``."""
+    sys.path.insert(0, str(crane_pkg_parent))
+    try:
+        from crane.outputs import INPUTS, OUTPUTS
+        from crane.parameters import PARAMETERS
+    finally:
+        sys.path.remove(str(crane_pkg_parent))
+    table = {}
+    for s in PARAMETERS:
+        table[s.fmi_name] = (s.unit, s.description, s)
+    for o in (*INPUTS, *OUTPUTS):
+        table[o.name] = (o.unit, o.description, None)
+    return table
+
+
+def complete_model_description(xml_bytes: bytes, table: dict) -> bytes:
+    """Return pythonfmu's modelDescription.xml completed as described in the module doc."""
+    root = ET.fromstring(xml_bytes)
+    meta = _project_metadata()
+    root.set("description", DESCRIPTION)
+    root.set("author", meta.get("author", AUTHOR))
+    root.set("version", meta["version"])
+    root.set("license", meta["license"])
+    root.set("copyright", f"{meta.get('author', AUTHOR)}, {meta['license']} license")
+    root.set("generationTool", f"{root.get('generationTool', 'PythonFMU')} + build_fmu.py")
+
+    variables = root.find("ModelVariables")
+    used_units = []
+    outputs = []
+    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+        name = sv.get("name")
+        if name not in table:
+            raise BuildError(f"FMU variable {name!r} is in none of crane's tables (PARAMETERS, INPUTS, OUTPUTS)")
+        unit, description, spec = table[name]
+        if not description:
+            raise BuildError(f"FMU variable {name!r} has no description")
+        sv.set("description", description)
+        typed = sv[0]
+        if typed.tag == "Real":
+            if unit:
+                typed.set("unit", unit)
+                used_units.append(unit)
+                if unit in _DISPLAY_UNITS:
+                    typed.set("displayUnit", _DISPLAY_UNITS[unit][0])
+            if spec is not None:  # exact start value (pythonfmu writes 16 digits)
+                typed.set("start", repr(float(spec.start)))
+        if sv.get("causality") == "output":
+            outputs.append((index, sv))
+            if sv.get("initial") in (None, "calculated", "approx"):
+                typed.attrib.pop("start", None)
+
+    # <UnitDefinitions> right after <CoSimulation>; <DefaultExperiment> after <LogCategories>.
+    for old in root.findall("UnitDefinitions") + root.findall("DefaultExperiment"):
+        root.remove(old)
+    children = list(root)
+    cosim = root.find("CoSimulation")
+    root.insert(children.index(cosim) + 1, unit_definitions(used_units))
+    children = list(root)
+    root.insert(children.index(variables), ET.Element("DefaultExperiment", DEFAULT_EXPERIMENT))
+
+    # ModelStructure: Outputs (already written by pythonfmu) and InitialUnknowns: every output
+    # whose initial is calculated or approx (all of ours; their values at the start time depend
+    # on the parameters).
+    structure = root.find("ModelStructure")
+    for old in structure.findall("InitialUnknowns"):
+        structure.remove(old)
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for index, sv in outputs:
+        if sv.get("initial") in (None, "calculated", "approx"):
+            ET.SubElement(initial, "Unknown", index=str(index))
+
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+# --------------------------------------------------------------------------- sources
+
+def _source_files() -> list[Path]:
+    """Every file of the source tree that goes into, or determines, the FMU."""
+    files = [SLAVE_FILE, Path(__file__).resolve()]
+    for base in (CRANE_DIR, FMU_BINARY_DIR):
+        if base.is_dir():
+            files += [p for p in base.rglob("*") if p.is_file() and not _ignored(p, base)]
+    return files
+
+
+def _ignored(path: Path, base: Path) -> bool:
+    return any(part == "__pycache__" or part.startswith(".") for part in path.relative_to(base).parts) \
+        or path.suffix in (".pyc", ".pyo")
+
+
+def is_stale(fmu_path) -> bool:
+    """True if the FMU is missing, older than a source file it is built from, or does not
+    hold exactly the files of the ``crane`` package of the source tree."""
+    fmu_path = Path(fmu_path)
+    if not fmu_path.is_file():
+        return True
+    built = fmu_path.stat().st_mtime
+    if any(p.stat().st_mtime > built for p in _source_files() if p.exists()):
+        return True
+    try:
+        with zipfile.ZipFile(fmu_path) as z:
+            bundled = {n[len("resources/crane/"):] for n in z.namelist()
+                       if n.startswith("resources/crane/") and not n.endswith("/")}
+    except zipfile.BadZipFile:
+        return True
+    source = {p.relative_to(CRANE_DIR).as_posix() for p in CRANE_DIR.rglob("*")
+              if p.is_file() and not _ignored(p, CRANE_DIR)}
+    return bundled != source
+
+
+def _compile_native_kernel() -> None:
+    """Import ``crane`` from the source tree in a child process: the package compiles its
+    native kernel into ``crane/native/`` on first import, and that library is bundled."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(SRC)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    proc = subprocess.run([sys.executable, "-c", "import crane"], cwd=str(SRC), env=env,
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"importing crane from {CRANE_DIR} failed:\n{proc.stderr.strip()}")
+
+
+# --------------------------------------------------------------------------- build
+
+def _patch_binaries(fmu_path: Path) -> bool:
+    """Replace pythonfmu's binaries by those of ``fmu_binary`` when that package exists."""
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    try:
+        import fmu_binary
+    except ImportError as e:
+        if e.name != "fmu_binary":
+            raise
+        return False
+    patch = getattr(fmu_binary, "patch_fmu", None)
+    if patch is None:  # the directory exists, but not (yet) the package
+        return False
+    patch(fmu_path)
+    return True
+
+
+def _validate(fmu_path: Path) -> None:
+    try:
+        from fmpy.validation import validate_fmu
+    except ImportError:  # fmpy is not needed to build, only to check
+        return
+    problems = validate_fmu(str(fmu_path))
+    if problems:
+        raise BuildError(f"{fmu_path} is not valid:\n" + "\n".join(f"  {p}" for p in problems))
+
+
+def _build_in_this_process(out_dir: Path) -> Path:
+    from pythonfmu.builder import FmuBuilder
+
+    if not SLAVE_FILE.is_file():
+        raise BuildError(f"slave not found: {SLAVE_FILE}")
+    if not (CRANE_DIR / "__init__.py").is_file():
+        raise BuildError(f"model package not found: {CRANE_DIR}")
+    _compile_native_kernel()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / FMU_FILENAME
+    with tempfile.TemporaryDirectory(prefix="build_fmu_") as tmp:
+        tmp = Path(tmp)
+        stage = tmp / "stage"
+        stage.mkdir()
+        shutil.copy2(SLAVE_FILE, stage / SLAVE_FILE.name)
+        shutil.copytree(CRANE_DIR, stage / "crane", ignore=_IGNORED)
+        raw = FmuBuilder.build_FMU(
+            stage / SLAVE_FILE.name,
+            dest=tmp / "raw",
+            project_files=[stage / "crane"],
+            canGetAndSetFMUstate=True,
+            canSerializeFMUstate=True,
+            canHandleVariableCommunicationStepSize=True,
+        )
+        table = _variable_table(stage)
+        built = tmp / FMU_FILENAME
+        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(built, "w", zipfile.ZIP_DEFLATED) as dst:
+            for info in src.infolist():
+                data = src.read(info.filename)
+                if info.filename == "modelDescription.xml":
+                    data = complete_model_description(data, table)
+                dst.writestr(info, data, compress_type=zipfile.ZIP_DEFLATED)
+        _patch_binaries(built)
+        _validate(built)
+        partial = out_dir / f".{FMU_FILENAME}.partial"
+        shutil.copyfile(built, partial)
+        os.replace(partial, target)  # readers never see a half-written FMU
+    return target
+
+
+def build(out_dir=DEFAULT_OUT) -> Path:
+    """Build the FMU into ``out_dir`` and return its path (``out_dir/ElasticDualTrolleyCrane.fmu``).
+
+    Runs the build in a child process (see the module doc); raises :class:`BuildError`.
+    """
+    out_dir = Path(out_dir).resolve()
+    proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--out", str(out_dir)],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"building the FMU failed:\n{proc.stdout}{proc.stderr}".rstrip())
+    return out_dir / FMU_FILENAME
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=f"Build the FMI 2.0 co-simulation FMU {FMU_FILENAME} from fmu_src/ "
+                    "(the pythonfmu slave and the bundled crane package).")
+    parser.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT,
+                        help=f"directory to write {FMU_FILENAME} to (default: {DEFAULT_OUT})")
+    args = parser.parse_args(argv)
+    try:
+        path = _build_in_this_process(args.out.resolve())
+    except BuildError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

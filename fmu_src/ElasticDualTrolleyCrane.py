@@ -1,0 +1,330 @@
+"""pythonfmu slave of the FMU ElasticDualTrolleyCrane: FMI variables <-> ``crane.CraneModel``.
+
+Thin by design: it registers the FMI variables from the tables of the model package
+(``PARAMETERS``, ``INPUTS``, ``OUTPUTS``), builds the model in exitInitializationMode (so
+parameters set before take effect), advances it in doStep and copies its outputs. Physics,
+validation and integration are the model's.
+
+The model package is the copy bundled in the FMU (``resources/crane``), loaded under a private
+module name, so the FMU runs its own model even in a process that imports another ``crane``.
+
+Errors (invalid parameter, non-finite input, diverging solution, misuse) are logged with
+status error and raised: the FMU binary turns the exception into the FMI function's status
+(fmi2Error with the project's binary; pythonfmu's stock binary reports fmi2Fatal). On failure
+the model and the outputs keep their last valid values.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import os
+import struct
+import sys
+import zlib
+from pathlib import Path
+
+from pythonfmu import Boolean, Fmi2Slave, Integer, Real
+from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
+
+_BUNDLED_NAME = "_ElasticDualTrolleyCrane_crane"
+
+
+def _bundled_crane():
+    """The ``crane`` package next to this file, imported once per process under a private name."""
+    module = sys.modules.get(_BUNDLED_NAME)
+    if module is not None:
+        return module
+    package = Path(__file__).resolve().parent / "crane"
+    spec = importlib.util.spec_from_file_location(
+        _BUNDLED_NAME, package / "__init__.py", submodule_search_locations=[str(package)])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[_BUNDLED_NAME] = module
+    # The FMU carries the compiled kernel; the package must load it, never run a compiler.
+    no_compile = os.environ.get("CRANE_NO_COMPILE")
+    os.environ["CRANE_NO_COMPILE"] = "1"
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        for name in [n for n in sys.modules if n == _BUNDLED_NAME or n.startswith(_BUNDLED_NAME + ".")]:
+            del sys.modules[name]
+        raise
+    finally:
+        if no_compile is None:
+            del os.environ["CRANE_NO_COMPILE"]
+        else:
+            os.environ["CRANE_NO_COMPILE"] = no_compile
+    return module
+
+
+crane = _bundled_crane()
+_PARAMETERS = crane.parameters.PARAMETERS
+_INPUTS = crane.outputs.INPUTS
+_OUTPUTS = crane.outputs.OUTPUTS
+
+_PARAMETER_NAMES = tuple(s.fmi_name for s in _PARAMETERS)
+# Value references: parameters, then inputs, then outputs, each in its table's order.
+_N_PAR, _N_IN, _N_OUT = len(_PARAMETERS), len(_INPUTS), len(_OUTPUTS)
+_IN0 = _N_PAR
+_OUT0 = _IN0 + _N_IN
+_N_VARS = _OUT0 + _N_OUT
+_VAR_NAMES = _PARAMETER_NAMES + tuple(o.name for o in _INPUTS) + tuple(o.name for o in _OUTPUTS)
+_TYPES = tuple(s.kind for s in _PARAMETERS) + ("Real",) * (_N_IN + _N_OUT)
+_IS_REAL = tuple(t == "Real" for t in _TYPES)
+
+_STATE_MAGIC = b"ElasticDualTrolleyCrane FMU state\n"
+_STATE_VERSION = 1
+_LAYOUT = zlib.crc32("\n".join(f"{n}:{t}" for n, t in zip(_VAR_NAMES, _TYPES)).encode())
+
+_INSTANTIATED, _INITIALIZATION, _STEP, _TERMINATED = "instantiated", "initialization", "step", "terminated"
+
+
+class FmuError(RuntimeError):
+    """A failure reported to the importer (the message says what and why)."""
+
+
+def _kind_name(vr: int) -> str:
+    return _TYPES[vr] if 0 <= vr < _N_VARS else "none"
+
+
+class ElasticDualTrolleyCrane(Fmi2Slave):
+    """Elastic dual-trolley overhead crane, FMI 2.0 co-simulation."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.modelName = "ElasticDualTrolleyCrane"
+        # Current value of every variable, by value reference.
+        self._values: list = [s.start for s in _PARAMETERS] + [0.0] * _N_IN + [0.0] * _N_OUT
+        self._mode = _INSTANTIATED
+        self._t0 = 0.0
+        self._model = None
+        self._model_parameters = None  # the parameter values self._model was built with
+
+        def getter(vr):
+            return lambda: self._values[vr]
+
+        def setter(vr):
+            return lambda value: self._set(vr, value)
+
+        for vr, s in enumerate(_PARAMETERS):
+            cls = {"Real": Real, "Integer": Integer, "Boolean": Boolean}[s.kind]
+            self.register_variable(cls(s.fmi_name, causality=Fmi2Causality.parameter,
+                                       variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact,
+                                       description=s.description, getter=getter(vr), setter=setter(vr)),
+                                   nested=False)
+        for i, o in enumerate(_INPUTS):
+            vr = _IN0 + i
+            self.register_variable(Real(o.name, causality=Fmi2Causality.input,
+                                        variability=Fmi2Variability.continuous, start=0.0,
+                                        description=o.description, getter=getter(vr), setter=setter(vr)),
+                                   nested=False)
+        for i, o in enumerate(_OUTPUTS):
+            vr = _OUT0 + i
+            self.register_variable(Real(o.name, causality=Fmi2Causality.output,
+                                        variability=Fmi2Variability.continuous,
+                                        initial=Fmi2Initial.calculated,
+                                        description=o.description, getter=getter(vr), setter=setter(vr)),
+                                   nested=False)
+
+    # ----------------------------------------------------------------- errors and logging
+
+    def _fail(self, message: str):
+        self.log(message, Fmi2Status.error)
+        raise FmuError(message)
+
+    # ----------------------------------------------------------------- variables
+
+    def _check_vr(self, vr: int, kind: str) -> None:
+        if not 0 <= vr < _N_VARS:
+            self._fail(f"no variable has value reference {vr}")
+        if _TYPES[vr] != kind:
+            self._fail(f"variable {_VAR_NAMES[vr]} (value reference {vr}) is {_TYPES[vr]}, not {kind}")
+
+    def _set(self, vr: int, value) -> None:
+        if vr >= _OUT0:
+            self._fail(f"{_VAR_NAMES[vr]} is an output and cannot be set")
+        if vr < _IN0:
+            if self._mode not in (_INSTANTIATED, _INITIALIZATION):
+                self._fail(f"parameter {_VAR_NAMES[vr]} is fixed: it can be set only before "
+                           f"fmi2ExitInitializationMode (tried {value!r})")
+            kind = _TYPES[vr]
+            value = float(value) if kind == "Real" else int(value) if kind == "Integer" else bool(value)
+        else:
+            value = float(value)
+        self._values[vr] = value
+
+    def _get(self, vrs, kind: str) -> list:
+        if self._mode == _INITIALIZATION and any(vr >= _OUT0 for vr in vrs):
+            self._build_model()  # initial unknowns are readable in initialization mode
+        values = self._values
+        try:
+            if kind == "Real":
+                is_real = _IS_REAL
+                return [values[vr] if is_real[vr] else self._check_vr(vr, kind) for vr in vrs]
+            for vr in vrs:
+                self._check_vr(vr, kind)
+            return [values[vr] for vr in vrs]
+        except IndexError:
+            for vr in vrs:
+                self._check_vr(vr, kind)
+            raise
+
+    def _put(self, vrs, new_values, kind: str) -> None:
+        for vr, value in zip(vrs, new_values):
+            self._check_vr(vr, kind)
+            self._set(vr, value)
+
+    def get_real(self, vrs):
+        return self._get(vrs, "Real")
+
+    def get_integer(self, vrs):
+        return self._get(vrs, "Integer")
+
+    def get_boolean(self, vrs):
+        return self._get(vrs, "Boolean")
+
+    def get_string(self, vrs):
+        for vr in vrs:
+            self._check_vr(vr, "String")
+        return []
+
+    def set_real(self, vrs, values):
+        if self._mode == _STEP and all(_IN0 <= vr < _OUT0 for vr in vrs):  # the per-step path
+            for vr, value in zip(vrs, values):
+                self._values[vr] = float(value)
+            return
+        self._put(vrs, values, "Real")
+
+    def set_integer(self, vrs, values):
+        self._put(vrs, values, "Integer")
+
+    def set_boolean(self, vrs, values):
+        self._put(vrs, values, "Boolean")
+
+    def set_string(self, vrs, values):
+        for vr in vrs:
+            self._check_vr(vr, "String")
+
+    # ----------------------------------------------------------------- model
+
+    def _parameter_values(self) -> tuple:
+        return tuple(self._values[:_N_PAR])
+
+    def _new_model(self, parameter_values: tuple, t0: float):
+        try:
+            params = crane.Parameters.from_fmi(dict(zip(_PARAMETER_NAMES, parameter_values)))
+            return crane.CraneModel(params, t0=t0)
+        except crane.ParameterError as e:
+            self._fail(f"initialization failed: {e}")
+        except crane.SolverError as e:
+            self._fail(f"initialization failed: the initial state could not be computed: {e}")
+        except Exception as e:
+            self._fail(f"initialization failed: {type(e).__name__}: {e}")
+
+    def _build_model(self) -> None:
+        """Build the model from the current parameters (once; again only if they changed)."""
+        parameters = self._parameter_values()
+        if self._model is not None and self._model_parameters == parameters:
+            return
+        model = self._new_model(parameters, self._t0)
+        outputs = model.outputs()
+        if not all(math.isfinite(x) for x in outputs):
+            bad = [o.name for o, x in zip(_OUTPUTS, outputs) if not math.isfinite(x)]
+            self._fail(f"initialization failed: non-finite initial outputs {', '.join(bad)}")
+        self._model, self._model_parameters = model, parameters
+        self._values[_OUT0:] = outputs.tolist()
+
+    # ----------------------------------------------------------------- FMI life cycle
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        if not math.isfinite(start_time):
+            self._fail(f"start time {start_time!r} is not finite")
+        self._t0 = float(start_time)
+
+    def enter_initialization_mode(self):
+        self._mode = _INITIALIZATION
+
+    def exit_initialization_mode(self):
+        self._build_model()
+        self._mode = _STEP
+
+    def do_step(self, current_time, step_size):
+        model = self._model
+        if self._mode != _STEP:
+            self._fail(f"fmi2DoStep called in {self._mode} mode; call it after fmi2ExitInitializationMode")
+        if not (step_size >= 0.0 and math.isfinite(step_size)):
+            self._fail(f"fmi2DoStep: invalid communication step size {step_size!r} s")
+        if abs(current_time - model.t) > 1e-9 * max(1.0, abs(model.t)):
+            self._fail(f"fmi2DoStep at t = {current_time!r} s, but the FMU is at t = {model.t!r} s")
+        if step_size == 0.0:
+            return True
+        try:
+            model.advance(current_time + step_size, self._values[_IN0:_OUT0])
+        except crane.InputError as e:
+            self._fail(f"fmi2DoStep from t = {current_time!r} s failed: invalid input: {e}")
+        except crane.SolverError as e:
+            self._fail(f"fmi2DoStep from t = {current_time!r} s failed: {e}")
+        except Exception as e:  # a bug, not a documented failure: still say what happened
+            self._fail(f"fmi2DoStep from t = {current_time!r} s failed: {type(e).__name__}: {e}")
+        self._values[_OUT0:] = model.outputs().tolist()
+        return True
+
+    def terminate(self):
+        self._mode = _TERMINATED
+
+    # ----------------------------------------------------------------- FMU state
+
+    def _get_fmu_state(self):
+        return {
+            "mode": self._mode,
+            "t0": self._t0,
+            "values": list(self._values),
+            "model_parameters": None if self._model is None else list(self._model_parameters),
+            "model": None if self._model is None else self._model.get_state(),
+        }
+
+    def _set_fmu_state(self, state):
+        if not isinstance(state, dict) or set(state) != {"mode", "t0", "values", "model_parameters", "model"}:
+            self._fail("fmi2SetFMUstate: not a state of this FMU")
+        values = list(state["values"])
+        if len(values) != _N_VARS:
+            self._fail("fmi2SetFMUstate: not a state of this FMU (variables differ)")
+        model = None
+        if state["model"] is not None:
+            parameters = tuple(state["model_parameters"])
+            if self._model is not None and self._model_parameters == parameters:
+                model = self._model  # same parameters: reuse the prepared equations
+            else:
+                model = self._new_model(parameters, state["t0"])
+            try:
+                model.set_state(state["model"])
+            except (ValueError, RuntimeError) as e:
+                self._fail(f"fmi2SetFMUstate: the model rejected the state: {e}")
+        self._mode, self._t0, self._values = state["mode"], state["t0"], values
+        self._model = model
+        self._model_parameters = None if model is None else tuple(state["model_parameters"])
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        header = {key: state[key] for key in ("mode", "t0", "values", "model_parameters")}
+        header["version"] = _STATE_VERSION
+        header["layout"] = _LAYOUT
+        header["has_model"] = state["model"] is not None
+        blob = json.dumps(header, allow_nan=True).encode()
+        return _STATE_MAGIC + struct.pack("<Q", len(blob)) + blob + (state["model"] or b"")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        n = len(_STATE_MAGIC)
+        if data[:n] != _STATE_MAGIC or len(data) < n + 8:
+            raise FmuError("fmi2DeSerializeFMUstate: the bytes are not a serialized state of this FMU")
+        (size,) = struct.unpack_from("<Q", data, n)
+        try:
+            header = json.loads(data[n + 8:n + 8 + size])
+        except ValueError:
+            raise FmuError("fmi2DeSerializeFMUstate: corrupt serialized state") from None
+        if header.get("version") != _STATE_VERSION or header.get("layout") != _LAYOUT:
+            raise FmuError("fmi2DeSerializeFMUstate: the state was serialized by another version of this FMU")
+        model = bytes(data[n + 8 + size:]) if header["has_model"] else None
+        return {"mode": header["mode"], "t0": header["t0"], "values": header["values"],
+                "model_parameters": header["model_parameters"], "model": model}
