@@ -63,7 +63,10 @@ def _c_string(text: str) -> str:
 
 
 def _build_dirs() -> list[Path]:
-    dirs = [Path(__file__).resolve().parent / "_build"]
+    here = Path(__file__).resolve().parent
+    dirs = []
+    if (here.parent / "pyproject.toml").is_file():  # a source checkout: its (ignored) build/
+        dirs.append(here.parent / "build" / "fmu_binary")
     cache = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     dirs.append(Path(cache) / "fmu_binary")
     dirs.append(Path(tempfile.gettempdir()) / f"fmu_binary-{os.getuid()}")

@@ -403,9 +403,12 @@ static int load_glue(const Record *rec, char *err, size_t cap)
     PyObject *exec = builtins ? py.PyObject_GetAttrString(builtins, "exec") : NULL;
     PyObject *ns = py.PyDict_New();
     PyObject *name = py.PyUnicode_FromString("_fmu_binary_glue");
+    PyObject *var = py.PyUnicode_FromString(FMUB_ENV_VAR);
     PyObject *res = NULL;
-    if (exec && ns && name && py.PyDict_SetItemString(ns, "__name__", name) == 0)
+    if (exec && ns && name && var && py.PyDict_SetItemString(ns, "__name__", name) == 0 &&
+        py.PyDict_SetItemString(ns, "ENV_VAR", var) == 0)
         res = py.PyObject_CallFunction(exec, "(sO)", FMUB_GLUE_SOURCE, ns);
+    DECREF(var);
     DECREF(name);
     DECREF(exec);
     DECREF(builtins);

@@ -92,6 +92,11 @@ def describe(etype, value, tb, with_traceback):
         name = module + "." + name
     text = str(value) if value is not None else ""
     line = "%s: %s" % (name, text) if text else name
+    if isinstance(value, ImportError):
+        line += (" [the FMU runs in Python %d.%d at %s (sys.prefix %s); install the missing package "
+                 "there, or point %s at a python that has it]"
+                 % (sys.version_info[0], sys.version_info[1], sys.executable, sys.prefix,
+                    globals().get("ENV_VAR", "the override variable")))
     if tb is not None:
         frames = traceback.extract_tb(tb)
         if frames:
