@@ -1,0 +1,76 @@
+"""Bad parameters and inputs give a clear error naming the culprit; failures change nothing."""
+import math
+
+import numpy as np
+import pytest
+
+from crane import CraneModel, InputError, ParameterError, Parameters, SolverError
+
+BASE = Parameters()
+
+
+@pytest.mark.parametrize("changes, name", [
+    (dict(L=0.0), "girder.L"), (dict(L=-1.0), "girder.L"), (dict(mu=0.0), "girder.mu"),
+    (dict(EI_w=-4.5e3), "girder.EIw"), (dict(EI_v=0.0), "girder.EIv"),
+    (dict(m1=0.0), "trolley1.m"), (dict(mp=-1.0), "cargo.m"), (dict(l2=0.0), "rope2.l"),
+    (dict(EA1=0.0), "rope1.EA"), (dict(mu_r=0.0), "rope.mu"), (dict(g=0.0), "g"),
+    (dict(X1_0=-0.1), "trolley1.x0"), (dict(X2_0=10.6), "trolley2.x0"),
+    (dict(n_girder=11), "girder.modes"), (dict(n_rope=-1), "rope.modes"),
+    (dict(n_girder=2.5), "girder.modes"), (dict(d=9.6), "cargo.d"), (dict(d=0.0), "cargo.d"),
+    (dict(zeta_girder=-0.1), "girder.zeta"), (dict(zeta_rope=1.0), "rope.zeta"),
+    (dict(EA2=math.nan), "rope2.EA"), (dict(J=math.inf), "cargo.J"),
+    (dict(theta_x1=2.0), "init.thetaX1"),
+])
+def test_invalid_parameter_names_itself(changes, name):
+    with pytest.raises(ParameterError) as info:
+        CraneModel(BASE.replace(**changes))
+    assert info.value.name == name
+    value = next(iter(changes.values()))
+    assert name in str(info.value) and repr(value) in str(info.value)
+    assert "must be" in str(info.value)
+
+
+def test_lug_spacing_the_cargo_cannot_hang_from():
+    # reachable in principle, but not at the given angles: |p2 - p1| = d has no thetaX2
+    with pytest.raises(ParameterError, match="cargo.d"):
+        CraneModel(BASE.replace(d=2.5 + 6.9, theta_x1=-0.3))
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_non_finite_input_is_rejected_and_state_kept(bad):
+    m = CraneModel(BASE.replace(theta_x1=0.05, theta_x2=0.05))
+    m.advance(1.0)
+    before = m.get_state()
+    with pytest.raises(InputError, match="trolley2.a"):
+        m.advance(1.1, (0.0, 0.0, bad))
+    assert m.get_state() == before
+    m.advance(1.1)
+    assert np.all(np.isfinite(m.outputs()))
+
+
+def test_trolley_driven_off_the_girder():
+    m = CraneModel(BASE)
+    with pytest.raises(InputError, match="trolley1"):
+        m.advance(10.0, (0.0, 1.0, 0.0))
+    assert m.t == 0.0
+
+
+def test_divergence_raises_and_keeps_state():
+    m = CraneModel(BASE.replace(X1_0=1.0, X2_0=3.5))
+    before = m.get_state()
+    with pytest.raises(SolverError, match="swung|diverge|step size"):
+        m.advance(0.35, (0.0, 100.0, 100.0))   # 10 g: the ropes swing over
+    assert m.get_state() == before
+
+
+def test_state_round_trip_is_bit_exact():
+    m = CraneModel(BASE.replace(equilibrium=False, theta_x1=0.05, theta_x2=0.05))
+    m.advance(2.0, (0.01, 0.0, 0.0))
+    saved = m.get_state()
+    m.advance(3.0, (0.02, 0.0, 0.0))
+    first = m.outputs()
+    m.set_state(saved)
+    m.advance(3.0, (0.02, 0.0, 0.0))
+    assert np.array_equal(m.outputs(), first)
+    with pytest.raises(ValueError):
+        m.set_state(saved[:-1])
