@@ -43,7 +43,6 @@ CRANE_DIR = SRC / "crane"
 FMU_BINARY_DIR = ROOT / "fmu_binary"
 DEFAULT_OUT = ROOT / "dist"
 FMU_FILENAME = f"{MODEL_IDENTIFIER}.fmu"
-
 DESCRIPTION = ("Elastic dual-trolley overhead crane (Yao et al. 2021): flexible girder, elastic "
                "ropes and a rigid cargo hanging from two trolleys, driven by the girder's and "
                "the trolleys' accelerations")
@@ -295,6 +294,9 @@ def _validate(fmu_path: Path) -> None:
 
 def _build_in_this_process(out_dir: Path) -> Path:
     from pythonfmu.builder import FmuBuilder
+    from pythonfmu.osutil import get_platform
+
+    platform = get_platform()
 
     if not SLAVE_FILE.is_file():
         raise BuildError(f"slave not found: {SLAVE_FILE}")
@@ -321,6 +323,8 @@ def _build_in_this_process(out_dir: Path) -> Path:
         built = tmp / FMU_FILENAME
         with zipfile.ZipFile(raw) as src, zipfile.ZipFile(built, "w", zipfile.ZIP_DEFLATED) as dst:
             for info in src.infolist():
+                if info.filename.startswith("binaries/") and not info.filename.startswith(f"binaries/{platform}/"):
+                    continue  # the bundled kernel is compiled for this platform only
                 data = src.read(info.filename)
                 if info.filename == "modelDescription.xml":
                     data = complete_model_description(data, table)

@@ -130,7 +130,7 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
 
     def _fail(self, message: str):
         self.log(message, Fmi2Status.error)
-        raise FmuError(message)
+        raise FmuError(message) from None
 
     # ----------------------------------------------------------------- variables
 

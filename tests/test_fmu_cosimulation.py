@@ -1,0 +1,608 @@
+"""The FMU ElasticDualTrolleyCrane (issue 3): built by build_fmu.py, driven by fmpy and libcosim.
+
+The FMU is built once per session by ``build_fmu.build`` (what users run) into a temporary
+folder. Its results are compared with the direct solve of the model core; failures must
+reach the importer as fmi2Error with a logged message, and leave the process able to run
+other and new instances.
+
+fmpy note: fmpy routes every FMU log message of the process through one native proxy that
+calls the Python logger registered last. A logger passed to ``simulate_fmu`` stays that
+target after its ctypes wrapper is freed, and the next message crashes the process. So these
+tests never pass ``logger=``: an autouse fixture points the proxy at one logger that lives as
+long as the process, and every instance logs there.
+"""
+from __future__ import annotations
+
+import ctypes
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.validation import validate_fmu
+
+import build_fmu
+import crane
+from crane import PARAMETERS, CraneModel, Parameters
+
+FMI2_ERROR = 3
+OUTPUT_NAMES = crane.OUTPUT_NAMES
+INPUT_NAMES = tuple(i.name for i in crane.INPUTS)
+UNITS = {o.name: o.unit for o in crane.OUTPUTS}
+DT = 0.01
+
+# --------------------------------------------------------------------------- fmpy logging
+
+LOG: list[tuple[str, int, str]] = []  # (instance name, status, message)
+
+
+def _log_message(env, instance, status, category, message):
+    LOG.append((instance.decode() if instance else "", status, message.decode(errors="replace")))
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_log_message)
+_KEEP_ALIVE = []
+
+
+@pytest.fixture(autouse=True)
+def fmpy_log():
+    """Route fmpy's logger proxy to LOG (see the module doc); clear LOG."""
+    from fmpy import calloc, free
+    from fmpy.logging import addLoggerProxy
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _LOGGER
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(ctypes.byref(callbacks))
+    _KEEP_ALIVE.append(callbacks)
+    LOG.clear()
+    return LOG
+
+
+def logged(status=None) -> str:
+    return "\n".join(m for _, s, m in LOG if status is None or s == status)
+
+
+# --------------------------------------------------------------------------- the FMU
+
+@pytest.fixture(scope="session")
+def fmu(tmp_path_factory) -> Path:
+    return build_fmu.build(tmp_path_factory.mktemp("fmu"))
+
+
+@pytest.fixture(scope="session")
+def md(fmu):
+    return read_model_description(str(fmu))
+
+
+@pytest.fixture(scope="session")
+def unzipped(fmu, tmp_path_factory) -> str:
+    return extract(str(fmu), unzipdir=str(tmp_path_factory.mktemp("unzipped")))
+
+
+@pytest.fixture(scope="session")
+def vr(md) -> dict:
+    return {v.name: v.valueReference for v in md.modelVariables}
+
+
+class Instance:
+    """An FMU2Slave with the usual set-up, and value access by name."""
+
+    def __init__(self, md, unzipped, name="crane", start_values=None, t0=0.0, initialize=True):
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.types = {v.name: v.type for v in md.modelVariables}
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu.instantiate(loggingOn=True)
+        self.t = t0
+        if initialize:
+            self.fmu.setupExperiment(startTime=t0)
+            self.fmu.enterInitializationMode()
+            self.set(**(start_values or {}))
+            self.fmu.exitInitializationMode()
+
+    def set(self, **values):
+        for name, value in values.items():
+            name = name.replace("__", ".")
+            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
+                      "Boolean": self.fmu.setBoolean}[self.types[name]]
+            setter([self.vr[name]], [value])
+
+    def outputs(self) -> np.ndarray:
+        return np.array(self.fmu.getReal([self.vr[n] for n in OUTPUT_NAMES]))
+
+    def step(self, h, accel=(0.0, 0.0, 0.0)):
+        self.fmu.setReal([self.vr[n] for n in INPUT_NAMES], list(accel))
+        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
+        self.t += h
+        return self.outputs()
+
+    def free(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+# --------------------------------------------------------------------------- scenarios
+
+# Piecewise-constant accelerations (girder, trolley 1, trolley 2) in m/s2 from a start time
+# in ms on; all corners on the 1-ms and 10-ms grids. Girder travel and both trolleys moving.
+MIXED = ((0, (0.02, 0.0, 0.0)), (2000, (0.02, 0.01, 0.0)), (3000, (0.02, 0.01, 0.01)),
+         (5000, (-0.02, 0.01, 0.01)), (6000, (-0.02, -0.01, 0.01)), (7000, (-0.02, -0.01, -0.01)),
+         (10000, (0.0, 0.0, -0.01)), (11000, (0.0, 0.0, 0.0)))
+MIXED_PARAMETERS = {"init.thetaY1": 0.03, "init.thetaY2": 0.03, "girder.zeta": 0.01}
+A_BASE = 0.133 / 15.0
+BASELINE = ((0, (A_BASE, 0.0, 0.0)), (15000, (0.0, 0.0, 0.0)), (45000, (-A_BASE, 0.0, 0.0)))
+
+
+def accel_of(pieces):
+    def accel(t):
+        ms = round(t * 1000.0)
+        value = pieces[0][1]
+        for start, a in pieces:
+            if ms >= start:
+                value = a
+        return value
+    return accel
+
+
+def input_signal(pieces, t_end):
+    """The pieces as an fmpy input signal: a repeated time point at each corner."""
+    rows = [(0.0, *pieces[0][1])]
+    for (_, before), (start, after) in zip(pieces, pieces[1:]):
+        rows += [(start / 1000.0, *before), (start / 1000.0, *after)]
+    rows.append((t_end, *pieces[-1][1]))
+    return np.array(rows, dtype=[("time", float)] + [(n, float) for n in INPUT_NAMES])
+
+
+def parameters(fmi_values=None) -> Parameters:
+    return Parameters.from_fmi(dict(fmi_values or {}))
+
+
+def assert_close(result, reference, what):
+    """1e-6 in m and rad; outputs in other units to 1e-6 of their largest magnitude."""
+    for name in OUTPUT_NAMES:
+        a, b = np.asarray(result[name]), np.asarray(reference[name])
+        scale = 1.0 if UNITS[name] in ("m", "rad") else max(1.0, float(np.max(np.abs(b))))
+        err = float(np.max(np.abs(a - b)))
+        assert err <= 1e-6 * scale, f"{what}: {name} differs by {err:.3g} {UNITS[name]}"
+
+
+# --------------------------------------------------------------------------- build, XML
+
+def test_fmu_is_valid_and_self_describing(fmu, md):
+    assert validate_fmu(str(fmu)) == []
+    root = ET.fromstring(zipfile.ZipFile(fmu).read("modelDescription.xml"))
+    assert root.get("modelName") == "ElasticDualTrolleyCrane"
+    for attr in ("description", "author", "version", "license"):
+        assert root.get(attr), attr
+    cs = md.coSimulation
+    assert cs.modelIdentifier == "ElasticDualTrolleyCrane"
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert cs.canHandleVariableCommunicationStepSize
+    assert not cs.canBeInstantiatedOnlyOncePerProcess
+    de = md.defaultExperiment
+    assert (float(de.startTime), float(de.stopTime), float(de.stepSize)) == (0.0, 60.0, 0.01)
+
+    variables = {v.name: v for v in md.modelVariables}
+    assert [v.name for v in md.modelVariables if v.causality == "input"] == list(INPUT_NAMES)
+    assert [v.name for v in md.modelVariables if v.causality == "output"] == list(OUTPUT_NAMES)
+    assert [v.name for v in md.modelVariables if v.causality == "parameter"] == [s.fmi_name for s in PARAMETERS]
+    units = {u.name: u for u in md.unitDefinitions}
+    for v in md.modelVariables:
+        assert v.description, v.name
+        if v.type == "Real" and v.unit:
+            assert v.unit in units, f"{v.name}: unit {v.unit} not defined"
+    for s in PARAMETERS:
+        v = variables[s.fmi_name]
+        assert (v.type, v.variability, v.initial) == (s.kind, "fixed", "exact")
+        start = {"Real": float, "Integer": int, "Boolean": lambda x: x in (True, "true")}[s.kind](v.start)
+        assert start == s.start, s.fmi_name
+        assert (v.unit or "") == (s.unit if s.kind == "Real" else "")
+    for o in (*crane.INPUTS, *crane.OUTPUTS):
+        assert (variables[o.name].unit or "") == o.unit
+    angles = [v for v in md.modelVariables if v.unit == "rad"]
+    assert angles and all(v.displayUnit == "deg" for v in angles)
+    deg = [d for d in units["rad"].displayUnits if d.name == "deg"][0]
+    assert deg.factor == pytest.approx(180 / math.pi)
+    assert units["N.m2"].baseUnit.kg == 1 and units["N.m2"].baseUnit.m == 3 and units["N.m2"].baseUnit.s == -2
+    assert units["m/s2"].baseUnit.m == 1 and units["m/s2"].baseUnit.s == -2
+    assert [u.variable.name for u in md.initialUnknowns] == list(OUTPUT_NAMES)
+
+
+def test_fmu_bundles_the_model_package(fmu):
+    names = set(zipfile.ZipFile(fmu).namelist())
+    source = build_fmu.CRANE_DIR
+    expected = {f"resources/crane/{p.relative_to(source).as_posix()}" for p in source.rglob("*")
+                if p.is_file() and "__pycache__" not in p.parts}
+    assert expected <= names
+    assert any(n.startswith("resources/crane/native/") and n.endswith(".so") for n in names)
+    assert not any("__pycache__" in n or n.endswith(".pyc") for n in names)
+    assert "resources/ElasticDualTrolleyCrane.py" in names
+    assert not build_fmu.is_stale(fmu)
+
+
+def test_is_stale(fmu, tmp_path):
+    assert build_fmu.is_stale(tmp_path / "missing.fmu")
+    old = tmp_path / "old.fmu"
+    shutil.copy(fmu, old)
+    os.utime(old, (1e9, 1e9))  # 2001: older than every source file
+    assert build_fmu.is_stale(old)
+
+
+def test_build_script_help():
+    out = subprocess.run([sys.executable, str(Path(build_fmu.__file__)), "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    assert "--out" in out
+
+
+def test_fmu_needs_nothing_outside_itself(fmu, tmp_path):
+    """A fresh interpreter without the source tree on its path and without a C compiler runs
+    the FMU (its own crane package and compiled kernel)."""
+    script = textwrap.dedent(f"""
+        import importlib.util, json, sys
+        # hide the source tree: its folders on sys.path, an editable install's import hook
+        sys.path[:] = [p for p in sys.path if p not in ("", ".", {str(build_fmu.ROOT)!r}, {str(build_fmu.SRC)!r})]
+        sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__module__.lower()]
+        assert importlib.util.find_spec("crane") is None, "crane must not be importable here"
+        import fmpy
+        r = fmpy.simulate_fmu({str(fmu)!r}, stop_time=1.0, output_interval=0.01,
+                              start_values={{"girder.modes": 2}})
+        print(json.dumps([float(r["cargo.z"][-1]), sys.modules["_ElasticDualTrolleyCrane_crane"].__file__]))
+    """)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "CC")}
+    env.update(CC="/nonexistent/cc", XDG_CACHE_HOME=str(tmp_path / "cache"))
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          cwd=tmp_path, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    z, origin = json.loads(done.stdout.strip().splitlines()[-1])
+    assert 3.0 < z < 4.0
+    assert str(build_fmu.ROOT) not in origin
+
+
+# --------------------------------------------------------------------------- fmpy
+
+def test_simulate_fmu_with_input_equals_direct_solve(fmu, md):
+    """fmpy's simulate_fmu with an input signal and parameters: the direct solve's results."""
+    t_end = 15.0
+    ref = crane.simulate(parameters(MIXED_PARAMETERS), t_end, DT, accel_of(MIXED))
+    res = simulate_fmu(str(fmu), stop_time=t_end, output_interval=DT, input=input_signal(MIXED, t_end),
+                       start_values=MIXED_PARAMETERS, model_description=md)
+    assert len(res) == len(ref)
+    np.testing.assert_allclose(res["time"], ref["time"], atol=1e-9)
+    assert_close(res, ref, "simulate_fmu vs direct solve")
+    assert np.ptp(res["trolley1.x"]) > 0.1 and np.ptp(res["girder.y"]) > 0.4  # the drives moved
+
+
+def test_results_do_not_depend_on_the_communication_step(fmu, md):
+    t_end = 15.0
+    signal = input_signal(MIXED, t_end)
+    coarse = simulate_fmu(str(fmu), stop_time=t_end, output_interval=0.01, input=signal,
+                          start_values=MIXED_PARAMETERS, model_description=md)
+    fine = simulate_fmu(str(fmu), stop_time=t_end, output_interval=0.001, input=signal,
+                        start_values=MIXED_PARAMETERS, model_description=md)
+    fine = fine[::10]
+    np.testing.assert_allclose(fine["time"], coarse["time"], atol=1e-9)
+    assert_close(fine, coarse, "1 ms vs 10 ms")
+
+
+def test_step_loop_equals_direct_solve_with_variable_steps_and_start_time(md, unzipped):
+    """FMU2Slave: outputs right after initialization, a variable communication step and a
+    start time other than 0 give exactly what the model core gives for the same calls."""
+    t0 = 2.5
+    p = parameters({"rope.modes": 2, "girder.modes": 2, "init.thetaX1": 0.05})
+    inst = Instance(md, unzipped, start_values={"rope.modes": 2, "girder.modes": 2, "init.thetaX1": 0.05}, t0=t0)
+    model = CraneModel(p, t0=t0)
+    np.testing.assert_array_equal(inst.outputs(), model.outputs())
+    accel = accel_of(MIXED)
+    steps = [0.01, 0.005, 0.02, 0.001, 0.05, 0.01] * 40
+    for h in steps:
+        a = accel(inst.t - t0)
+        out = inst.step(h, a)
+        model.advance(model.t + h, a)
+        np.testing.assert_allclose(out, model.outputs(), rtol=0, atol=1e-12)
+    assert inst.t == pytest.approx(t0 + sum(steps))
+    inst.free()
+
+
+def test_initial_unknowns_readable_in_initialization_mode(md, unzipped):
+    inst = Instance(md, unzipped, initialize=False)
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    inst.set(**{"cargo.m": 2.0})
+    during = inst.outputs()
+    inst.fmu.exitInitializationMode()
+    expected = CraneModel(parameters({"cargo.m": 2.0})).outputs()
+    np.testing.assert_array_equal(during, expected)
+    np.testing.assert_array_equal(inst.outputs(), expected)
+    inst.free()
+
+
+# --------------------------------------------------------------------------- libcosim
+
+LIBCOSIM_BASELINE = r"""
+import json, sys
+from libcosimpy.CosimEnums import CosimVariableType
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimManipulator import CosimManipulator
+from libcosimpy.CosimObserver import CosimObserver
+from libcosimpy.CosimSlave import CosimLocalSlave
+
+fmu, vr_in, vr_out, changes, t_end = json.loads(sys.stdin.read())
+log_output_level(CosimLogLevel.WARNING)
+ex = CosimExecution.from_step_size(step_size=10_000_000)  # 10 ms in ns
+slave = ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name="crane"))
+manipulator = CosimManipulator.create_override()
+ex.add_manipulator(manipulator)
+observer = CosimObserver.create_time_series(buffer_size=10000)
+ex.add_observer(observer)
+for v in vr_out:
+    observer.start_time_series(slave, v, CosimVariableType.REAL)
+for t, a in changes:  # a constant from t (ns) on
+    if t > 0:
+        assert ex.simulate_until(target_time=t)
+    manipulator.slave_real_values(slave, [vr_in], [a])
+assert ex.simulate_until(target_time=t_end)
+n = t_end // 10_000_000  # steps 1..n (libcosimpy trims samples at step number 0)
+series = [observer.time_series_real_samples(slave, v, from_step=1, sample_count=n) for v in vr_out]
+print(json.dumps({"times": list(series[0][0]), "steps": list(series[0][1]),
+                  "values": [list(s[2]) for s in series]}))
+"""
+
+
+def test_libcosim_baseline_equals_direct_solve(fmu, vr):
+    """libcosim (a C++ importer) runs the 60-s baseline with the direct solve's results."""
+    changes = [(start * 1_000_000, a[0]) for start, a in BASELINE]
+    payload = [str(fmu), vr["girder.a"], [vr[n] for n in OUTPUT_NAMES], changes, 60_000_000_000]
+    done = subprocess.run([sys.executable, "-c", LIBCOSIM_BASELINE], input=json.dumps(payload),
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout.strip().splitlines()[-1])
+    ref = crane.simulate(Parameters(), 60.0, DT, accel_of(BASELINE))[1:]
+    assert data["steps"] == list(range(1, len(ref) + 1))
+    times = np.array(data["times"]) * 1e-9
+    assert len(times) == len(ref)
+    np.testing.assert_allclose(times, ref["time"], atol=1e-9)
+    result = {n: np.array(v) for n, v in zip(OUTPUT_NAMES, data["values"])}
+    assert_close(result, ref, "libcosim vs direct solve")
+    assert result["girder.y"][-1] == pytest.approx(0.133 * 45.0, rel=1e-9)  # 0.5*15*v + 30*v + 0.5*15*v
+
+
+# --------------------------------------------------------------------------- state
+
+def test_get_set_state_repeats_bit_for_bit(md, unzipped):
+    inst = Instance(md, unzipped, start_values=MIXED_PARAMETERS)
+    accel = accel_of(MIXED)
+    for _ in range(150):
+        inst.step(0.01, accel(inst.t))
+    state, t_saved, saved = inst.fmu.getFMUstate(), inst.t, inst.outputs()
+    first = [inst.step(0.01, accel(inst.t)) for _ in range(100)]
+    inst.step(0.3, (1.0, -0.2, 0.3))  # wander off
+    inst.fmu.setFMUstate(state)
+    inst.t = t_saved
+    np.testing.assert_array_equal(inst.outputs(), saved)
+    again = [inst.step(0.01, accel(inst.t)) for _ in range(100)]
+    np.testing.assert_array_equal(np.array(again), np.array(first))
+    inst.fmu.freeFMUstate(state)
+    inst.free()
+
+
+def test_serialized_state_continues_bit_for_bit_in_another_instance(md, unzipped):
+    """Serialize in one instance; deserialize into the same instance and into a new instance
+    initialized with other parameters: both continue exactly like the original."""
+    a = Instance(md, unzipped, "a", start_values=MIXED_PARAMETERS)
+    accel = accel_of(MIXED)
+    for _ in range(120):
+        a.step(0.01, accel(a.t))
+    state = a.fmu.getFMUstate()
+    blob = a.fmu.serializeFMUstate(state)
+    a.fmu.freeFMUstate(state)
+    t_saved = a.t
+    first = [a.step(0.01, accel(a.t)) for _ in range(80)]
+
+    restored = a.fmu.deSerializeFMUstate(blob)
+    a.fmu.setFMUstate(restored)
+    a.fmu.freeFMUstate(restored)
+    a.t = t_saved
+    np.testing.assert_array_equal(np.array([a.step(0.01, accel(a.t)) for _ in range(80)]), np.array(first))
+
+    b = Instance(md, unzipped, "b", start_values={"rope1.EA": 1.0e4, "girder.modes": 1})
+    restored = b.fmu.deSerializeFMUstate(bytes(blob))
+    b.fmu.setFMUstate(restored)
+    b.fmu.freeFMUstate(restored)
+    b.t = t_saved
+    np.testing.assert_array_equal(np.array([b.step(0.01, accel(b.t)) for _ in range(80)]), np.array(first))
+    assert b.fmu.getReal([b.vr["rope1.EA"]]) == [MIXED_PARAMETERS.get("rope1.EA", 2.8e3)]
+    a.free()
+    b.free()
+
+
+def test_interleaved_instances_are_independent(md, unzipped):
+    """Two instances with different parameters and inputs, stepped alternately, each equal
+    to its own model core run."""
+    pa, pb = {"rope1.EA": 2.8e4, "rope2.EA": 2.8e4}, {"cargo.m": 0.4, "girder.EIw": 1.5e3, "init.thetaX1": 0.05}
+    a, b = Instance(md, unzipped, "a", pa), Instance(md, unzipped, "b", pb)
+    ma, mb = CraneModel(parameters(pa)), CraneModel(parameters(pb))
+    acc_a, acc_b = accel_of(MIXED), accel_of(BASELINE)
+    for i in range(300):
+        t = i * DT
+        out_a = a.step(DT, acc_a(t))
+        out_b = b.step(DT, acc_b(t))
+        ma.advance(ma.t + DT, acc_a(t))
+        mb.advance(mb.t + DT, acc_b(t))
+        np.testing.assert_array_equal(out_a, ma.outputs())
+        np.testing.assert_array_equal(out_b, mb.outputs())
+    a.free()
+    b.free()
+
+
+# --------------------------------------------------------------------------- errors
+
+def fmi_error(call, *args, **kwargs):
+    with pytest.raises(FMICallException) as info:
+        call(*args, **kwargs)
+    assert info.value.status == FMI2_ERROR, str(info.value)
+    return info.value
+
+
+def assert_process_still_runs_the_fmu(md, unzipped, other=None):
+    """An instance created before the failure keeps working, and a new one runs."""
+    if other is not None:
+        before = other.outputs()
+        after = other.step(0.01, (0.01, 0.0, 0.0))
+        assert np.all(np.isfinite(after)) and not np.array_equal(before, after)
+    fresh = Instance(md, unzipped, "fresh")
+    out = [fresh.step(0.01, (A_BASE, 0.0, 0.0)) for _ in range(20)]
+    ref = crane.simulate(Parameters(), 0.2, 0.01, accel_of(BASELINE))
+    np.testing.assert_allclose(out[-1], [ref[n][-1] for n in OUTPUT_NAMES], rtol=1e-9, atol=1e-12)
+    fresh.free()
+
+
+@pytest.mark.parametrize("name, value, words", [
+    ("rope1.EA", -1.0, ["rope1.EA", "-1.0", "> 0"]),
+    ("girder.modes", 11, ["girder.modes", "11", "[0, 10]"]),
+    ("trolley2.x0", 12.0, ["trolley2.x0", "12.0", "[0, girder.L = 10.5]"]),
+    ("init.thetaX1", 2.0, ["init.thetaX1", "2.0", "pi/2"]),
+    ("g", math.nan, ["g", "nan", "finite"]),
+])
+def test_invalid_parameter_fails_initialization(md, unzipped, name, value, words):
+    other = Instance(md, unzipped, "other")
+    bad = Instance(md, unzipped, "bad", initialize=False)
+    bad.fmu.setupExperiment(startTime=0.0)
+    bad.fmu.enterInitializationMode()
+    bad.set(**{name: value})
+    fmi_error(bad.fmu.exitInitializationMode)
+    message = logged(FMI2_ERROR)
+    for word in words:
+        assert word in message, f"{word!r} not in the log: {message}"
+    bad.fmu.freeInstance()
+    assert_process_still_runs_the_fmu(md, unzipped, other)
+    other.free()
+
+
+@pytest.mark.parametrize("accel, words", [
+    ((math.nan, 0.0, 0.0), ["girder.a", "nan"]),
+    ((0.0, math.inf, 0.0), ["trolley1.a", "inf"]),
+    ((0.0, 0.0, -math.inf), ["trolley2.a", "inf"]),
+    ((0.0, 0.0, 1.0e6), ["trolley2", "off the girder"]),   # drives trolley 2 off the girder
+    ((1.0e9, 0.0, 0.0), ["fmi2DoStep", "failed"]),           # the solution diverges
+])
+def test_bad_input_or_divergence_fails_do_step(md, unzipped, accel, words):
+    other = Instance(md, unzipped, "other")
+    inst = Instance(md, unzipped, "stepping")
+    for _ in range(10):
+        inst.step(0.01, (0.01, 0.0, 0.0))
+    before = inst.outputs()
+    with pytest.raises(FMICallException) as info:
+        inst.step(0.01, accel)
+    assert info.value.status == FMI2_ERROR, str(info.value)
+    message = logged(FMI2_ERROR)
+    for word in words:
+        assert word in message, f"{word!r} not in the log: {message}"
+    after = inst.outputs()  # no garbage: the last valid outputs
+    np.testing.assert_array_equal(after, before)
+    inst.fmu.freeInstance()
+    assert_process_still_runs_the_fmu(md, unzipped, other)
+    other.free()
+
+
+def test_simulate_fmu_raises_on_nan_input(fmu, md, unzipped):
+    signal = input_signal(((0, (0.01, 0.0, 0.0)), (500, (math.nan, 0.0, 0.0))), 1.0)
+    with pytest.raises(FMICallException) as info:
+        simulate_fmu(str(fmu), stop_time=1.0, output_interval=0.01, input=signal,
+                     debug_logging=True, model_description=md)
+    assert info.value.status == FMI2_ERROR
+    assert "girder.a" in logged(FMI2_ERROR) and "t = 0.5" in logged(FMI2_ERROR)
+    assert_process_still_runs_the_fmu(md, unzipped)
+
+
+def test_misuse_is_an_error(md, unzipped):
+    inst = Instance(md, unzipped, "misuse")
+    inst.step(0.01)
+    vr = inst.vr
+    fmi_error(inst.fmu.doStep, currentCommunicationPoint=5.0, communicationStepSize=0.01)
+    assert "the FMU is at t = 0.01" in logged(FMI2_ERROR)
+    fmi_error(inst.fmu.doStep, currentCommunicationPoint=inst.t, communicationStepSize=-0.01)
+    fmi_error(inst.fmu.setReal, [vr["rope1.EA"]], [1e4])        # fixed parameter after init
+    assert "rope1.EA is fixed" in logged(FMI2_ERROR)
+    fmi_error(inst.fmu.setReal, [vr["cargo.z"]], [1.0])         # an output
+    fmi_error(inst.fmu.setReal, [vr["girder.modes"]], [1.0])    # wrong type
+    fmi_error(inst.fmu.getInteger, [vr["girder.L"]])
+    fmi_error(inst.fmu.getReal, [10_000])                       # no such variable
+    assert "value reference 10000" in logged(FMI2_ERROR)
+    fmi_error(inst.fmu.deSerializeFMUstate, b"not a state")
+    assert np.all(np.isfinite(inst.step(0.01)))  # still usable after these failed calls
+    inst.free()
+
+    early = Instance(md, unzipped, "early", initialize=False)
+    fmi_error(early.fmu.doStep, currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    early.fmu.freeInstance()
+    assert_process_still_runs_the_fmu(md, unzipped)
+
+
+LIBCOSIM_ERROR = r"""
+import json, math, sys
+from libcosimpy._internal import get_last_error_message
+from libcosimpy.CosimEnums import CosimExecutionState
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimManipulator import CosimManipulator
+from libcosimpy.CosimObserver import CosimObserver
+from libcosimpy.CosimSlave import CosimLocalSlave
+
+fmu, vr_in, vr_y = json.loads(sys.stdin.read())
+log_output_level(CosimLogLevel.WARNING)
+
+def execution(name):
+    ex = CosimExecution.from_step_size(step_size=10_000_000)
+    slave = ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name=name))
+    manipulator = CosimManipulator.create_override()
+    observer = CosimObserver.create_last_value()
+    ex.add_manipulator(manipulator)
+    ex.add_observer(observer)
+    return ex, slave, manipulator, observer
+
+bad, s1, m1, o1 = execution("bad")
+good, s2, m2, o2 = execution("good")
+m2.slave_real_values(s2, [vr_in], [0.1])
+ok = bad.step(10) and good.step(10)
+m1.slave_real_values(s1, [vr_in], [math.nan])
+failed_step = bad.step(1)
+status = CosimExecutionState(bad.status().state).name
+message = get_last_error_message()
+good_after = good.step(10)
+y_good = o2.last_real_values(s2, [vr_y])[0]
+new, s3, m3, o3 = execution("new")
+new_ok = new.step(20)
+print(json.dumps({"ok": ok, "failed_step": failed_step, "status": status, "message": message,
+                  "good_after": good_after, "y_good": y_good, "new_ok": new_ok}))
+"""
+
+
+def test_libcosim_reports_a_model_error_and_goes_on(fmu, vr):
+    """NaN input under libcosim: the step fails with a model error carrying the message,
+    another execution in the process goes on, a new one runs, and the process exits cleanly."""
+    done = subprocess.run([sys.executable, "-c", LIBCOSIM_ERROR],
+                          input=json.dumps([str(fmu), vr["girder.a"], vr["girder.y"]]),
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, f"libcosim host died (exit {done.returncode}):\n{done.stderr}"
+    r = json.loads(done.stdout.strip().splitlines()[-1])
+    assert r["ok"] and not r["failed_step"]
+    assert r["status"] == "ERROR"
+    assert "girder.a" in r["message"] and "not finite" in r["message"]
+    assert "status=error" in done.stdout + done.stderr  # libcosim's log shows the FMU's message as an error
+    assert r["good_after"] and r["new_ok"]
+    assert r["y_good"] == pytest.approx(0.5 * 0.1 * 0.2 ** 2, rel=1e-9)
