@@ -26,7 +26,8 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-__all__ = ["patch_fmu", "build_binary", "interpreter_record", "ENV_VAR", "RECORD_FILE"]
+__all__ = ["patch_fmu", "build_binary", "interpreter_record", "shared_libpython_from_static", "ENV_VAR",
+           "RECORD_FILE"]
 
 ENV_VAR = "CRANE_FMU_PYTHON"
 RECORD_FILE = "python_interpreter.txt"
@@ -120,17 +121,49 @@ def interpreter_record(python_executable: str | None = None) -> str:
     proc = subprocess.run([exe, "-c", query], capture_output=True, text=True)
     if proc.returncode != 0 or "format=1" not in proc.stdout:
         raise RuntimeError(f"cannot query the Python interpreter {exe!r}: {proc.stderr.strip() or proc.stdout.strip()}")
-    fields = dict(line.split("=", 1) for line in proc.stdout.splitlines() if "=" in line and not line.startswith("path="))
-    if not fields.get("libpython"):
-        warnings.warn(
-            f"the interpreter {exe} has no shared libpython (Py_ENABLE_SHARED={fields.get('shared')}): "
-            "the FMU will work in Python hosts, but not in hosts without Python. Build the FMU "
-            "with an interpreter that has one (pyenv: PYTHON_CONFIGURE_OPTS=--enable-shared).",
-            RuntimeWarning, stacklevel=2)
     header = ("# The Python interpreter this FMU starts in a host process that has no Python.\n"
               f"# Written by fmu_binary.patch_fmu; the environment variable {ENV_VAR} (a python\n"
               "# executable) overrides it at run time.\n")
     return header + proc.stdout
+
+
+def _fields(record: str) -> dict[str, list[str]]:
+    out: dict[str, list[str]] = {}
+    for line in record.splitlines():
+        if "=" in line and not line.startswith("#"):
+            key, value = line.split("=", 1)
+            out.setdefault(key, []).append(value)
+    return out
+
+
+def shared_libpython_from_static(archive: str, link_libs: str = "") -> Path:
+    """Link a shared libpython from a static one (it must be position-independent, e.g.
+    Debian's libpython3.X-pic.a, or the libpython3.X.a of a build with --enable-shared).
+    For interpreters built without --enable-shared (pyenv's default). Cached."""
+    cc = os.environ.get("CC", "gcc")
+    st = os.stat(archive)
+    key = hashlib.sha256(f"{archive}\0{st.st_size}\0{st.st_mtime_ns}\0{link_libs}".encode()).hexdigest()[:16]
+    stem = Path(archive).name.split(".a")[0].replace("-pic", "")
+    errors = []
+    for base in _build_dirs():
+        target = base / key / f"{stem}-fmu.so"
+        if target.is_file():
+            return target
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            tmp = target.with_name(f".tmp-{os.getpid()}-{target.name}")
+            libs = [a for a in link_libs.split() if a.startswith(("-l", "-L"))]
+            cmd = [cc, "-shared", "-o", str(tmp), "-Wl,--whole-archive", archive, "-Wl,--no-whole-archive",
+                   "-Wl,-Bsymbolic", *libs, "-ldl", "-lm", "-lpthread", "-lutil"]
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"linking a shared libpython from {archive} failed:\n"
+                                   + " ".join(cmd) + "\n" + proc.stderr[-3000:])
+            os.replace(tmp, target)
+            return target
+        except OSError as exc:
+            errors.append(f"{base}: {exc}")
+    raise RuntimeError("no writable build directory: " + "; ".join(errors))
 
 
 def _model_identifier(zf: zipfile.ZipFile) -> str:
@@ -141,15 +174,42 @@ def _model_identifier(zf: zipfile.ZipFile) -> str:
     return cs.get("modelIdentifier")
 
 
-def patch_fmu(fmu_path: Path, python_executable: str | None = None) -> None:
+def patch_fmu(fmu_path: Path, python_executable: str | None = None, *,
+              static_libpython: bool | None = None) -> None:
     """Put the C-host-capable binary and the interpreter record into a pythonfmu-built FMU.
 
     ``python_executable`` is the interpreter recorded for hosts without Python (default: the
-    one running this function).  The FMU file is rewritten in place.
+    one running this function).  If it has no shared libpython (built without
+    ``--enable-shared``), or if ``static_libpython`` is true, a shared libpython is linked from
+    its static library and put into the FMU (binaries/linux64/); if that is impossible the FMU
+    still works in Python hosts and a RuntimeWarning says why not in others.
+    The FMU file is rewritten in place.
     """
     fmu_path = Path(fmu_path)
     so = build_binary()
     record = interpreter_record(python_executable)
+    fields = _fields(record)
+    extra: dict[str, Path] = {}
+    if static_libpython or (static_libpython is None and not fields.get("libpython", [""])[0]):
+        problems = []
+        for archive in fields.get("static", []):
+            try:
+                lib = shared_libpython_from_static(archive, fields.get("link_libs", [""])[0])
+            except RuntimeError as exc:
+                problems.append(str(exc).splitlines()[0])
+                continue
+            arcname = f"binaries/linux64/{lib.name}"
+            extra[arcname] = lib
+            lines = [line for line in record.splitlines() if not line.startswith("libpython=")]
+            record = "\n".join(lines + [f"libpython=fmu:{arcname}", f"libpython_from={archive}"]) + "\n"
+            break
+        else:
+            warnings.warn(
+                f"the interpreter {fields.get('executable', ['?'])[0]} has no shared libpython and none "
+                "could be linked from a static one (" + ("; ".join(problems) or "no static library found")
+                + "): the FMU works in Python hosts, not in hosts without Python. Build the FMU with an "
+                "interpreter that has one (pyenv: PYTHON_CONFIGURE_OPTS=--enable-shared).",
+                RuntimeWarning, stacklevel=2)
     with zipfile.ZipFile(fmu_path) as zf:
         model_id = _model_identifier(zf)
         binary_name = f"binaries/linux64/{model_id}.so"
@@ -159,10 +219,12 @@ def patch_fmu(fmu_path: Path, python_executable: str | None = None) -> None:
         try:
             with zipfile.ZipFile(tmp_name, "w", zipfile.ZIP_DEFLATED) as out:
                 for info in zf.infolist():
-                    if info.filename in (binary_name, record_name):
+                    if info.filename in (binary_name, record_name) or info.filename in extra:
                         continue
                     out.writestr(info, zf.read(info.filename))
                 out.write(so, binary_name)
+                for arcname, path in extra.items():
+                    out.write(path, arcname)
                 out.writestr(record_name, record)
         except BaseException:
             os.unlink(tmp_name)

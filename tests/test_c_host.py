@@ -188,7 +188,12 @@ def test_binary_does_not_link_libpython(crane_dir):
         assert "Py" not in nm.stdout, "the FMU binary must not need Python symbols at load time"
 
 
-def test_c_host_baseline_equals_fmpy(host, crane_fmu, crane_dir, baseline, work):
+@pytest.fixture(scope="module")
+def fmpy_baseline(crane_fmu, baseline, work):
+    return run_fmpy(crane_fmu, work / "fmpy_baseline", baseline[0])
+
+
+def test_c_host_baseline_equals_fmpy(host, crane_dir, baseline, fmpy_baseline, work):
     values, csv = baseline
     proc = run_host(host, crane_dir, work / "home", "--stop", str(STOP), "--step", str(STEP),
                     "--inputs", str(csv))
@@ -198,7 +203,7 @@ def test_c_host_baseline_equals_fmpy(host, crane_fmu, crane_dir, baseline, work)
     assert c.shape[0] == int(round(STOP / STEP)) + 1
     assert np.all(np.isfinite(c))
 
-    fmpy_names, f = run_fmpy(crane_fmu, work / "fmpy_baseline", values)
+    fmpy_names, f = fmpy_baseline
     assert names == fmpy_names
     assert np.array_equal(c[:, 0], np.arange(c.shape[0]) * STEP)
     diff = np.max(np.abs(c[:, 1:] - f))
@@ -224,6 +229,32 @@ def test_c_host_two_interleaved_instances_are_independent(host, crane_fmu, crane
     assert np.max(np.abs(rows[1][:, 1:] - f1)) <= 1e-9
     assert np.max(np.abs(rows[2][:, 1:] - f2)) <= 1e-9
     assert np.max(np.abs(f1 - f2)) > 1e-6  # the two instances really differ
+
+
+def test_libcosim_c_library_host_equals_fmpy(crane_fmu, crane_dir, baseline, fmpy_baseline, work):
+    """libcosim's C library (from the libcosimpy wheel) driven from C: two instances, the
+    engine's worker threads calling the FMU, no Python in the process."""
+    libcosimpy = pytest.importorskip("libcosimpy")
+    libdir = Path(libcosimpy.__file__).parent / "libcosimc"
+    if not (libdir / "libcosimc.so").is_file():
+        pytest.skip("libcosimpy has no libcosimc.so")
+    exe = work / "cosim_host"
+    subprocess.run(["gcc", "-O2", "-Wall", "-o", str(exe), str(HOST_SRC.parent / "cosim_host.c"),
+                    f"-L{libdir}", "-lcosimc", f"-Wl,-rpath,{libdir}"], check=True)
+    values, csv = baseline
+    proc = subprocess.run([str(exe), "--stop", str(STOP), "--step", str(STEP), "--inputs", str(csv),
+                           "--instances", "2", str(crane_fmu), str(crane_dir)],
+                          env=clean_env(work / "home"), capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    names, rows = parse_host_output(proc.stdout)
+    fmpy_names, f = fmpy_baseline
+    assert names == fmpy_names
+    for k in (1, 2):  # libcosim observes after each step: from t = STEP on
+        assert rows[k].shape == (f.shape[0] - 1, f.shape[1] + 1)
+        assert np.allclose(rows[k][:, 0], np.arange(1, f.shape[0]) * STEP, rtol=0, atol=1e-12)
+        diff = np.max(np.abs(rows[k][:, 1:] - f[1:]))
+        print(f"libcosim C host instance {k} vs fmpy: max |difference| = {diff:.3g}")
+        assert diff <= 1e-9
 
 
 def _start_value(fmu: Path, name: str) -> float:
@@ -282,6 +313,32 @@ def test_interpreter_without_the_packages_reports_the_missing_module(host, probe
     assert proc.returncode == 3, proc.stdout + proc.stderr
     assert "ModuleNotFoundError: No module named 'numpy'" in proc.stderr
     assert ENV_VAR in proc.stderr
+
+
+def test_libpython_linked_from_the_static_library(host, work):
+    """For interpreters built without --enable-shared: patch_fmu links a shared libpython from
+    the static one into the FMU (forced here: this interpreter has both)."""
+    import fmu_binary
+
+    fields = fmu_binary._fields(fmu_binary.interpreter_record())
+    if not fields.get("static"):
+        pytest.skip("this interpreter has no static libpython")
+    src = work / "probe_static_src"
+    src.mkdir()
+    shutil.copy2(PROBE_SRC, src / PROBE_SRC.name)
+    out = work / "probe_static"
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(src / PROBE_SRC.name),
+                    "-d", str(out)], check=True, capture_output=True)
+    fmu = out / "ProbeSlave.fmu"
+    fmu_binary.patch_fmu(fmu, static_libpython=True)
+    d = extract(fmu, work / "probe_static_unzipped")
+    record = (d / "resources" / "python_interpreter.txt").read_text()
+    assert "libpython=fmu:binaries/linux64/" in record
+    csv = write_inputs(work / "probe_static_inputs.csv", np.ones((1, 1)), names=("u",))
+    proc = run_host(host, d, work / "home", "--stop", "0.05", "--inputs", str(csv))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    _, rows = parse_host_output(proc.stdout)
+    assert rows[1][-1, 1] > 0  # numpy ran
 
 
 # ----------------------------------------------------------------------------- exceptions

@@ -458,8 +458,16 @@ static void flush_python_streams(void)
 }
 
 /* Starts the interpreter described by rec in this process; called with g_lock held. */
-static int start_python(Record *rec, char *err, size_t cap)
+static int start_python(Record *rec, const char *resources, char *err, size_t cap)
 {
+    if (strncmp(rec->libpython, "fmu:", 4) == 0) {
+        /* a libpython linked at build time from the interpreter's static library, in the FMU */
+        char full[4096];
+        snprintf(full, sizeof full, "%s/../%s", resources, rec->libpython + 4);
+        char *real = realpath(full, NULL);
+        snprintf(rec->libpython, sizeof rec->libpython, "%s", real ? real : full);
+        free(real);
+    }
     if (rec->libpython[0] == 0 || !file_exists(rec->libpython)) {
         if (rec->libpython[0] == 0 && strcmp(rec->shared, "1") != 0)
             append(err, cap, "the interpreter %s (%s) has no shared libpython (built without "
@@ -479,7 +487,14 @@ static int start_python(Record *rec, char *err, size_t cap)
         return -1;
     }
     if (resolve_symbols(h, err, cap) != 0) return -1;
-    if (py.Py_IsInitialized()) return 0; /* someone else started it meanwhile */
+    if (py.Py_IsInitialized()) {
+        /* the host had loaded this libpython privately (RTLD_LOCAL) and started it: use it */
+        PyGILState_STATE s = py.PyGILState_Ensure();
+        int rc = load_glue(NULL, err, cap);
+        py.PyGILState_Release(s);
+        if (rc == 0) g_ready = 1;
+        return rc;
+    }
 
     const char *v = py.Py_GetVersion();
     if (rec->version[0] && v && strncmp(v, rec->version, strlen(rec->version)) != 0) {
@@ -583,7 +598,7 @@ static int ensure_python(const char *resources, char *err, size_t cap)
         free(text);
         snprintf(rec.origin, sizeof rec.origin, "recorded at build time in resources/" FMUB_RECORD_FILE);
     }
-    if (start_python(&rec, err, cap) != 0) {
+    if (start_python(&rec, resources, err, cap) != 0) {
         how_to_fix(err, cap, &rec);
         if (g_failed_for_good) snprintf(g_failure, sizeof g_failure, "%s", err);
         rc = -1;

@@ -23,6 +23,21 @@ def _libpython():
     return ""
 
 
+def _static_archives():
+    """PIC static libraries a shared libpython can be linked from (Debian ships -pic.a)."""
+    get = sysconfig.get_config_var
+    ver = get("VERSION") or "%d.%d" % sys.version_info[:2]
+    abi = getattr(sys, "abiflags", "")
+    names = ["libpython%s%s-pic.a" % (ver, abi), get("LIBRARY") or "libpython%s%s.a" % (ver, abi)]
+    out = []
+    for d in (get("LIBPL"), get("LIBDIR")):
+        for n in names:
+            p = os.path.join(d or "", n)
+            if d and n and n.endswith(".a") and os.path.isfile(p) and p not in out:
+                out.append(p)
+    return out
+
+
 def main():
     out = sys.stdout
     out.write("format=1\n")
@@ -33,6 +48,10 @@ def main():
     out.write("base_prefix=%s\n" % sys.base_prefix)
     out.write("shared=%s\n" % (sysconfig.get_config_var("Py_ENABLE_SHARED") or 0))
     out.write("libpython=%s\n" % _libpython())
+    for a in _static_archives():
+        out.write("static=%s\n" % a)
+    libs = " ".join(str(sysconfig.get_config_var(k) or "") for k in ("LIBS", "SYSLIBS", "MODLIBS", "LOCALMODLIBS"))
+    out.write("link_libs=%s\n" % " ".join(libs.split()))
     for p in sys.path:
         if p and os.path.isabs(p) and os.path.isdir(p) and "\n" not in p:
             out.write("path=%s\n" % p)
