@@ -113,6 +113,7 @@ static struct {
     PyObject *(*PyObject_CallFunction)(PyObject *, const char *, ...);
     PyObject *(*PyObject_CallObject)(PyObject *, PyObject *);
     int (*PyObject_IsTrue)(PyObject *);
+    PyObject *(*PyObject_Str)(PyObject *);
     PyObject *(*PyDict_New)(void);
     PyObject *(*PyDict_GetItemString)(PyObject *, const char *);
     int (*PyDict_SetItemString)(PyObject *, const char *, PyObject *);
@@ -148,7 +149,7 @@ static const struct { const char *name; void **slot; int required; } py_symbols[
     PYFN(Py_InitializeFromConfig, 0), PYFN(Py_InitializeEx, 1), PYFN(PyEval_SaveThread, 1),
     PYFN(PyGILState_Ensure, 1), PYFN(PyGILState_Release, 1), PYFN(Py_IncRef, 1), PYFN(Py_DecRef, 1),
     PYFN(PyImport_ImportModule, 1), PYFN(PyObject_GetAttrString, 1), PYFN(PyObject_CallMethod, 1),
-    PYFN(PyObject_CallFunction, 1), PYFN(PyObject_CallObject, 1), PYFN(PyObject_IsTrue, 1),
+    PYFN(PyObject_CallFunction, 1), PYFN(PyObject_CallObject, 1), PYFN(PyObject_IsTrue, 1), PYFN(PyObject_Str, 1),
     PYFN(PyDict_New, 1), PYFN(PyDict_GetItemString, 1), PYFN(PyDict_SetItemString, 1),
     PYFN(PyList_New, 1), PYFN(PyList_SetItem, 1), PYFN(PyList_Size, 1), PYFN(PyTuple_New, 1),
     PYFN(PyTuple_SetItem, 1), PYFN(PySequence_Size, 1), PYFN(PySequence_GetItem, 1),
@@ -693,8 +694,9 @@ static void inst_log(Instance *in, fmi2Status status, const char *fmt, ...)
     emit(in->cb.logger, in->cb.componentEnvironment, in->name, status, cat, buf);
 }
 
-/* Forward the slave's queued log messages; GIL held. */
-static void drain_log(Instance *in)
+/* Forward the slave's queued log messages; GIL held. An error message whose text is `skip`
+ * is left out (the exception reported right after says the same, with its type). */
+static void drain_log_except(Instance *in, const char *skip)
 {
     if (!in->queue || !g_glue) return;
     Py_ssize_t n = py.PyList_Size(in->queue);
@@ -718,9 +720,10 @@ static void drain_log(Instance *in)
             const char *cat = py.PyBytes_AsString(cab);
             if (status < 0 || status > fmi2Pending) status = fmi2OK;
             if (!cat || !cat[0]) cat = status_category((fmi2Status)status);
-            if (status >= fmi2Warning || category_enabled(in, cat))
-                emit(in->cb.logger, in->cb.componentEnvironment, in->name, (fmi2Status)status, cat,
-                     py.PyBytes_AsString(msb));
+            const char *text = py.PyBytes_AsString(msb);
+            int dup = skip && text && status >= fmi2Error && strcmp(text, skip) == 0;
+            if (!dup && (status >= fmi2Warning || category_enabled(in, cat)))
+                emit(in->cb.logger, in->cb.componentEnvironment, in->name, (fmi2Status)status, cat, text);
         }
         if (py.PyErr_Occurred()) py.PyErr_Clear();
         DECREF(msb); DECREF(cab); DECREF(ms); DECREF(ca); DECREF(st); DECREF(t);
@@ -728,13 +731,21 @@ static void drain_log(Instance *in)
     DECREF(msgs);
 }
 
+static void drain_log(Instance *in) { drain_log_except(in, NULL); }
+
 /* A Python exception is pending: log it as fmi2Error (with where), clear it. GIL held. */
 static fmi2Status report_exception(Instance *in, const char *where)
 {
     PyObject *t = NULL, *v = NULL, *tb = NULL;
     py.PyErr_Fetch(&t, &v, &tb);
     py.PyErr_NormalizeException(&t, &v, &tb);
-    drain_log(in); /* what the slave logged before raising comes first */
+    /* what the slave logged before raising comes first, less the exception's own text */
+    PyObject *vs = v ? py.PyObject_Str(v) : NULL;
+    PyObject *vb = vs ? py.PyUnicode_AsUTF8String(vs) : NULL;
+    if (py.PyErr_Occurred()) py.PyErr_Clear();
+    drain_log_except(in, vb ? py.PyBytes_AsString(vb) : NULL);
+    DECREF(vb);
+    DECREF(vs);
     char text[12288] = "unknown Python error";
     PyObject *fn = g_glue ? py.PyDict_GetItemString(g_glue, "describe") : NULL;
     PyObject *s = fn ? py.PyObject_CallFunction(fn, "(OOOi)", t ? t : py.None, v ? v : py.None,
