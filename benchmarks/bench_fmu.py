@@ -138,20 +138,25 @@ def run_raw_loop(unzipdir: str, md, accel):
     return rows
 
 
-def best_of(repeat: int, f, *args):
-    best, result = float("inf"), None
+def best_of_interleaved(repeat: int, runs: dict) -> dict:
+    """name -> (best wall time, result): the variants run in turn, `repeat` rounds, so that a
+    change in the machine's load hits them all alike (other processes share the machine)."""
+    best = {name: (float("inf"), None) for name in runs}
     for _ in range(repeat):
-        t = time.perf_counter()
-        result = f(*args)
-        best = min(best, time.perf_counter() - t)
-    return best, result
+        for name, (f, args) in runs.items():
+            t = time.perf_counter()
+            result = f(*args)
+            elapsed = time.perf_counter() - t
+            if elapsed < best[name][0]:
+                best[name] = (elapsed, result)
+    return best
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--fmu", type=Path, default=None,
                         help="FMU to benchmark (default: dist/ElasticDualTrolleyCrane.fmu, rebuilt if stale)")
-    parser.add_argument("--repeat", type=int, default=5, help="runs of each variant; the best counts (default 5)")
+    parser.add_argument("--repeat", type=int, default=7, help="rounds of runs of every variant; the best run counts (default 7)")
     args = parser.parse_args(argv)
 
     fmu_path = args.fmu
@@ -167,10 +172,14 @@ def main(argv=None) -> int:
     unzipdir = extract(str(fmu_path))
     try:
         run_direct(accel), run_simulate_fmu(unzipdir, md, signal)  # warm up (imports, caches)
-        t_direct, ref = best_of(args.repeat, run_direct, accel)
-        t_sim, res = best_of(args.repeat, run_simulate_fmu, unzipdir, md, signal)
-        t_loop, rows = best_of(args.repeat, run_step_loop, unzipdir, md, accel)
-        t_raw, raw = best_of(args.repeat, run_raw_loop, unzipdir, md, accel)
+        best = best_of_interleaved(args.repeat, {
+            "direct": (run_direct, (accel,)),
+            "simulate_fmu": (run_simulate_fmu, (unzipdir, md, signal)),
+            "loop": (run_step_loop, (unzipdir, md, accel)),
+            "raw": (run_raw_loop, (unzipdir, md, accel)),
+        })
+        (t_direct, ref), (t_sim, res), (t_loop, rows), (t_raw, raw) = (
+            best[k] for k in ("direct", "simulate_fmu", "loop", "raw"))
     finally:
         shutil.rmtree(unzipdir, ignore_errors=True)
 

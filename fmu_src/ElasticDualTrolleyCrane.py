@@ -70,7 +70,9 @@ _OUT0 = _IN0 + _N_IN
 _N_VARS = _OUT0 + _N_OUT
 _VAR_NAMES = _PARAMETER_NAMES + tuple(o.name for o in _INPUTS) + tuple(o.name for o in _OUTPUTS)
 _TYPES = tuple(s.kind for s in _PARAMETERS) + ("Real",) * (_N_IN + _N_OUT)
-_IS_REAL = tuple(t == "Real" for t in _TYPES)
+_VRS_OF_TYPE = {kind: frozenset(vr for vr, t in enumerate(_TYPES) if t == kind)
+                for kind in ("Real", "Integer", "Boolean", "String")}
+_INPUT_VRS = frozenset(range(_IN0, _OUT0))
 
 _STATE_MAGIC = b"ElasticDualTrolleyCrane FMU state\n"
 _STATE_VERSION = 1
@@ -156,18 +158,11 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
     def _get(self, vrs, kind: str) -> list:
         if self._mode == _INITIALIZATION and any(vr >= _OUT0 for vr in vrs):
             self._build_model()  # initial unknowns are readable in initialization mode
+        if not _VRS_OF_TYPE[kind].issuperset(vrs):
+            for vr in vrs:
+                self._check_vr(vr, kind)
         values = self._values
-        try:
-            if kind == "Real":
-                is_real = _IS_REAL
-                return [values[vr] if is_real[vr] else self._check_vr(vr, kind) for vr in vrs]
-            for vr in vrs:
-                self._check_vr(vr, kind)
-            return [values[vr] for vr in vrs]
-        except IndexError:
-            for vr in vrs:
-                self._check_vr(vr, kind)
-            raise
+        return [values[vr] for vr in vrs]
 
     def _put(self, vrs, new_values, kind: str) -> None:
         for vr, value in zip(vrs, new_values):
@@ -189,9 +184,10 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         return []
 
     def set_real(self, vrs, values):
-        if self._mode == _STEP and all(_IN0 <= vr < _OUT0 for vr in vrs):  # the per-step path
+        if self._mode == _STEP and _INPUT_VRS.issuperset(vrs):  # the per-step path
+            stored = self._values
             for vr, value in zip(vrs, values):
-                self._values[vr] = float(value)
+                stored[vr] = float(value)
             return
         self._put(vrs, values, "Real")
 
