@@ -21,6 +21,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 SOURCE = HERE / "kernel.c"
 SOURCES = (SOURCE, HERE / "dop853.h")
+# no -ffast-math: the kernel relies on IEEE semantics (isfinite checks, reproducible sums)
+CFLAGS = ("-O3", "-fPIC", "-shared", "-fno-math-errno")
 MAXM = 10
 MAXB = MAXM + 2
 MAXN = 4 * MAXM + 4
@@ -70,6 +72,10 @@ class State(ctypes.Structure):
         ("drv", ctypes.c_double * 6),
         ("h", ctypes.c_double),
         ("nfev", ctypes.c_double), ("nstep", ctypes.c_double), ("nreject", ctypes.c_double),
+        ("f_end", ctypes.c_double * MAXY),
+        ("acc_end", ctypes.c_double * 3),
+        ("lam_end", ctypes.c_double),
+        ("f_valid", ctypes.c_double),
     ]
 
 
@@ -86,7 +92,7 @@ STATUS = {
 
 
 def _library_name() -> str:
-    digest = hashlib.sha256()
+    digest = hashlib.sha256(" ".join(CFLAGS).encode())
     for path in SOURCES:
         digest.update(path.read_bytes())
     tag = digest.hexdigest()[:16]
@@ -110,7 +116,7 @@ def _compile(target: Path) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
         out = Path(tmp) / target.name
-        cmd = [cc, "-O3", "-fPIC", "-shared", "-fno-fast-math", "-o", str(out), str(SOURCE), "-lm"]
+        cmd = [cc, *CFLAGS, "-o", str(out), str(SOURCE), "-lm"]
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             raise KernelBuildError(f"compiling the crane kernel failed: {' '.join(cmd)}\n{done.stderr}")

@@ -57,6 +57,14 @@ typedef struct {
     double drv[6];               /* Y, Y', X1, X1', X2, X2' */
     double h;                    /* next step size */
     double nfev, nstep, nreject;
+    /* the right-hand side at (t, y) under the accelerations acc_end, and its multiplier:
+     * reused by the next step (first-same-as-last) and by the outputs, if the
+     * accelerations are unchanged. Part of the state, so a restored state repeats
+     * exactly the same evaluations. */
+    double f_end[MAXY];
+    double acc_end[3];
+    double lam_end;
+    double f_valid;
 } crane_state;
 
 enum {
@@ -329,13 +337,18 @@ static void drives_at(const double *drv0, const double *acc, double tau, double 
 }
 
 static int rhs(const crane_model *m, const double *drv0, const double *acc, double tau,
-               const double *y, double *dy, crane_kin *k)
+               const double *y, double *dy, double *lambda, crane_kin *k)
 {
     double pos[3], vel[3];
     const int n = m->n;
     drives_at(drv0, acc, tau, pos, vel);
     memcpy(dy, y + n, (size_t)n * sizeof(double));
-    return accelerations(m, pos, vel, acc, y, y + n, dy + n, NULL, k);
+    return accelerations(m, pos, vel, acc, y, y + n, dy + n, lambda, k);
+}
+
+static int same_acc(const double *a, const double *b)
+{
+    return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
 }
 
 /* ------------------------------------------------------------------ projection */
@@ -386,11 +399,17 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
     const int n = m->n, ny = 2 * n;
     crane_state w = *s;
     crane_kin k;
-    double K[DOP_S + 1][MAXY], ytmp[MAXY], ynew[MAXY];
+    double K[DOP_S + 1][MAXY], ytmp[MAXY], ynew[MAXY], lam_new = 0;
     const double t0 = w.t;
     const double drv0[6] = {w.drv[0], w.drv[1], w.drv[2], w.drv[3], w.drv[4], w.drv[5]};
     int have_k0 = 0, status = CRANE_OK;
+    double lam = 0;
     if (!all_finite(acc, 3)) return CRANE_NONFINITE;
+    if (w.f_valid != 0 && same_acc(acc, w.acc_end)) {
+        memcpy(K[0], w.f_end, (size_t)ny * sizeof(double));
+        lam = w.lam_end;
+        have_k0 = 1;
+    }
     if (!(t_end >= t0)) return CRANE_NONFINITE;
     double h = w.h > 0 ? w.h : 1e-3;
     long steps = 0;
@@ -402,7 +421,7 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
         if (w.t + 1.01 * hs >= t_end) { hs = t_end - w.t; last = 1; }
         const double tau = w.t - t0;
         if (!have_k0) {
-            if ((status = rhs(m, drv0, acc, tau, w.y, K[0], &k))) return status;
+            if ((status = rhs(m, drv0, acc, tau, w.y, K[0], &lam, &k))) return status;
             w.nfev++;
             have_k0 = 1;
         }
@@ -412,7 +431,7 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
                 for (int p = 0; p < st; p++) sum += DOP_A[st][p] * K[p][i];
                 ytmp[i] = w.y[i] + hs * sum;
             }
-            status = rhs(m, drv0, acc, tau + DOP_C[st] * hs, ytmp, K[st], &k);
+            status = rhs(m, drv0, acc, tau + DOP_C[st] * hs, ytmp, K[st], NULL, &k);
             w.nfev++;
             if (status) break;
         }
@@ -423,7 +442,7 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
                 for (int p = 0; p < DOP_S; p++) sum += DOP_B[p] * K[p][i];
                 ynew[i] = w.y[i] + hs * sum;
             }
-            status = rhs(m, drv0, acc, tau + hs, ynew, K[DOP_S], &k);
+            status = rhs(m, drv0, acc, tau + hs, ynew, K[DOP_S], &lam_new, &k);
             w.nfev++;
         }
         if (status == CRANE_OK && all_finite(ynew, ny)) {
@@ -444,6 +463,7 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
             w.t = last ? t_end : w.t + hs;
             memcpy(w.y, ynew, (size_t)ny * sizeof(double));
             memcpy(K[0], K[DOP_S], (size_t)ny * sizeof(double));
+            lam = lam_new;
             w.nstep++;
             /* keep the lug distance exact */
             double pos[3], vel[3], Phiq[MAXN], Phi, Phid, rc;
@@ -474,6 +494,15 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
     w.t = t_end;
     w.h = h;
     if (!all_finite(w.y, ny) || !all_finite(w.drv, 6)) return CRANE_NONFINITE;
+    if (!have_k0) {   /* projected at the last step: evaluate at the final state */
+        const double tau = t_end - t0;
+        if ((status = rhs(m, drv0, acc, tau, w.y, K[0], &lam, &k))) return status;
+        w.nfev++;
+    }
+    memcpy(w.f_end, K[0], (size_t)ny * sizeof(double));
+    memcpy(w.acc_end, acc, 3 * sizeof(double));
+    w.lam_end = lam;
+    w.f_valid = 1;
     *s = w;
     return CRANE_OK;
 }
@@ -492,7 +521,13 @@ int crane_outputs(const crane_model *m, const crane_state *s, const double *acc,
     double vel[3] = {s->drv[1], s->drv[3], s->drv[5]};
     double qdd[MAXN], lam;
     crane_kin k;
-    int status = accelerations(m, pos, vel, acc, q, qd, qdd, &lam, &k);
+    int status = CRANE_OK;
+    if (s->f_valid != 0 && same_acc(acc, s->acc_end)) {
+        lam = s->lam_end;
+        kinematics(m, pos, vel, acc, q, qd, &k);
+    } else {
+        status = accelerations(m, pos, vel, acc, q, qd, qdd, &lam, &k);
+    }
     out[0] = pos[0]; out[1] = vel[0];
     out[2] = pos[1]; out[3] = vel[1];
     out[4] = pos[2]; out[5] = vel[2];

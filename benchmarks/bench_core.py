@@ -1,0 +1,68 @@
+"""Speed of the model core's direct solve (issue 2). Prints numbers; asserts nothing.
+
+Runs the 60-s baseline girder-travel case (case 1 middle variant) from equilibrium and
+from the undeformed start, and the stiff validation crane (l = 3.5 m), at 10 ms output
+steps, and reports wall time, simulated seconds per wall second and the cost of one
+evaluation of the equations of motion.
+"""
+import ctypes
+import time
+
+import numpy as np
+
+from crane import CraneModel, Equations, Parameters, native, simulate
+from crane.profiles import AdamsSteps, Trapezoid, step_accelerations
+
+TRAVEL = Parameters(theta_x1=0.05, theta_x2=0.05)
+RUNS = {
+    "baseline, equilibrium start": (TRAVEL, Trapezoid(0.133, 0, 15, 45, 60)),
+    "baseline, undeformed start": (TRAVEL.replace(equilibrium=False), Trapezoid(0.133, 0, 15, 45, 60)),
+    "stiff validation, l = 3.5 m": (TRAVEL.replace(EI_w=4.5e5, EI_v=4.5e5, EA1=2.8e5, EA2=2.8e5),
+                                    AdamsSteps(((0, 0, 15, 0.133), (45, 0, 60, -0.133)))),
+}
+
+
+def best_of(f, repeat=3):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def evaluation_cost(params, n=20000):
+    """Seconds per evaluation of q'' and lambda, net of the ctypes call overhead."""
+    eq = Equations(params)
+    m = CraneModel(params)
+    args = [np.ascontiguousarray(x, dtype=float) for x in
+            ((0, 4, 6.5), (0.1, 0, 0), (0.01, 0, 0), m.q, m.qd + 1e-3)]
+    qdd, lam = np.zeros(eq.n), np.zeros(1)
+    ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+    cargs = [ctypes.byref(eq.struct)] + [ptr(a) for a in args] + [ptr(qdd), ptr(lam)]
+    f = native.lib.crane_accelerations
+    sizes = (ctypes.c_int * 4)()
+    full = best_of(lambda: [f(*cargs) for _ in range(n)])
+    null = best_of(lambda: [native.lib.crane_sizes(sizes) for _ in range(n)])
+    return (full - null) / n
+
+
+def main():
+    print(f"{'run':32s} {'wall (s)':>9s} {'x real time':>12s} {'evals':>8s} {'us/eval*':>9s}")
+    for name, (p, drive) in RUNS.items():
+        accel = step_accelerations(0.01, girder=drive)
+        wall = best_of(lambda: simulate(p, 60.0, 0.01, accel))
+        m = CraneModel(p)
+        for i in range(6000):
+            m.advance((i + 1) * 0.01, accel(i * 0.01))
+        nfev = m.stats["nfev"]
+        print(f"{name:32s} {wall:9.3f} {60 / wall:12.0f} {nfev:8d} {wall / nfev * 1e6:9.2f}")
+    print("* wall time per evaluation, integrator and Python loop included")
+    for N, M in ((3, 1), (7, 3), (10, 10)):
+        cost = evaluation_cost(TRAVEL.replace(n_girder=N, n_rope=M))
+        print(f"one evaluation of the equations, N = {N:2d}, M = {M:2d} "
+              f"(n = {2 * N + 2 * M + 4:2d}): {cost * 1e6:.2f} us")
+
+
+if __name__ == "__main__":
+    main()
