@@ -414,8 +414,14 @@ static int load_glue(const Record *rec, char *err, size_t cap)
     DECREF(exec);
     DECREF(builtins);
     if (!res) {
-        append(err, cap, "the FMU's Python glue code failed to load");
+        PyObject *t = NULL, *v = NULL, *tb = NULL;
+        py.PyErr_Fetch(&t, &v, &tb);
+        PyObject *vs = v ? py.PyObject_Str(v) : NULL;
+        PyObject *vb = vs ? py.PyUnicode_AsUTF8String(vs) : NULL;
+        const char *text = vb ? py.PyBytes_AsString(vb) : NULL;
+        append(err, cap, "the FMU's Python glue code failed to load: %s", text ? text : "unknown error");
         if (py.PyErr_Occurred()) py.PyErr_Clear();
+        DECREF(vb); DECREF(vs); DECREF(t); DECREF(v); DECREF(tb);
         DECREF(ns);
         return -1;
     }
