@@ -255,7 +255,7 @@ def test_fmu_needs_nothing_outside_itself(fmu, tmp_path):
         import importlib.util, json, sys
         # hide the source tree: its folders on sys.path, an editable install's import hook
         sys.path[:] = [p for p in sys.path if p not in ("", ".", {str(build_fmu.ROOT)!r}, {str(build_fmu.SRC)!r})]
-        sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__module__.lower()]
+        sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in str(getattr(f, "__module__", "")).lower()]
         assert importlib.util.find_spec("crane") is None, "crane must not be importable here"
         import fmpy
         r = fmpy.simulate_fmu({str(fmu)!r}, stop_time=1.0, output_interval=0.01,
