@@ -239,6 +239,17 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
 
     def enter_initialization_mode(self):
         self._mode = _INITIALIZATION
+        self._unshadow_host_modules()
+
+    def _unshadow_host_modules(self) -> None:
+        """pythonfmu's binary puts this FMU's resources folder first on the host's sys.path
+        (once per instance); left there, its ``crane`` and ``pythonfmu`` would shadow the
+        host's own packages, from a folder the importer may delete. The slave needs it only
+        to be imported, so it leaves once the instance exists (not in __init__: pythonfmu's
+        builder removes the folder itself after instantiating)."""
+        if self.resources:
+            here = os.path.normcase(os.path.abspath(self.resources))
+            sys.path[:] = [p for p in sys.path if not p or os.path.normcase(os.path.abspath(p)) != here]
 
     def exit_initialization_mode(self):
         self._build_model()

@@ -306,6 +306,8 @@ def test_step_loop_equals_direct_solve_with_variable_steps_and_start_time(md, un
     inst = Instance(md, unzipped, start_values={"rope.modes": 2, "girder.modes": 2, "init.thetaX1": 0.05}, t0=t0)
     model = CraneModel(p, t0=t0)
     np.testing.assert_array_equal(inst.outputs(), model.outputs())
+    # the FMU's resources (its crane, its pythonfmu) do not stay on the host's sys.path
+    assert os.path.join(str(unzipped), "resources") not in [os.path.abspath(p) for p in sys.path if p]
     accel = accel_of(MIXED)
     steps = [0.01, 0.005, 0.02, 0.001, 0.05, 0.01] * 40
     for h in steps:
