@@ -252,15 +252,21 @@ def is_stale(fmu_path) -> bool:
     return bundled != source
 
 
-def _compile_native_kernel() -> None:
+def _compile_native_kernel() -> Path:
     """Import ``crane`` from the source tree in a child process: the package compiles its
-    native kernel into ``crane/native/`` on first import, and that library is bundled."""
+    native kernel on first import (into ``crane/native/``, or a user cache folder when that
+    is not writable). Returns the path of the compiled library, which the FMU must carry."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(SRC)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
-    proc = subprocess.run([sys.executable, "-c", "import crane"], cwd=str(SRC), env=env,
-                          capture_output=True, text=True)
+    env.pop("CRANE_NO_COMPILE", None)
+    code = "import crane.native as n; print(n.library_path(build=False))"
+    proc = subprocess.run([sys.executable, "-c", code], cwd=str(SRC), env=env, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"importing crane from {CRANE_DIR} failed:\n{proc.stderr.strip()}")
+    library = Path(proc.stdout.strip().splitlines()[-1])
+    if not library.is_file():
+        raise BuildError(f"crane's compiled kernel {library} does not exist")
+    return library
 
 
 # --------------------------------------------------------------------------- build
@@ -302,7 +308,7 @@ def _build_in_this_process(out_dir: Path) -> Path:
         raise BuildError(f"slave not found: {SLAVE_FILE}")
     if not (CRANE_DIR / "__init__.py").is_file():
         raise BuildError(f"model package not found: {CRANE_DIR}")
-    _compile_native_kernel()
+    kernel = _compile_native_kernel()
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / FMU_FILENAME
     with tempfile.TemporaryDirectory(prefix="build_fmu_") as tmp:
@@ -311,6 +317,12 @@ def _build_in_this_process(out_dir: Path) -> Path:
         stage.mkdir()
         shutil.copy2(SLAVE_FILE, stage / SLAVE_FILE.name)
         shutil.copytree(CRANE_DIR, stage / "crane", ignore=_IGNORED)
+        try:
+            bundled_kernel = stage / "crane" / kernel.resolve().relative_to(CRANE_DIR.resolve())
+        except ValueError:  # compiled into a user cache (crane/native not writable)
+            bundled_kernel = stage / "crane" / "native" / kernel.name
+        if not bundled_kernel.is_file():
+            shutil.copy2(kernel, bundled_kernel)
         raw = FmuBuilder.build_FMU(
             stage / SLAVE_FILE.name,
             dest=tmp / "raw",

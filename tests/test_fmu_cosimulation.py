@@ -332,6 +332,23 @@ def test_initial_unknowns_readable_in_initialization_mode(md, unzipped):
     inst.free()
 
 
+def test_reset_starts_over_with_new_parameters(md, unzipped):
+    inst = Instance(md, unzipped, "reset")
+    for _ in range(50):
+        inst.step(0.01, (0.05, 0.0, 0.0))
+    inst.fmu.reset()
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    inst.set(**{"rope.modes": 0, "girder.modes": 0})
+    inst.fmu.exitInitializationMode()
+    inst.t = 0.0
+    model = CraneModel(parameters({"rope.modes": 0, "girder.modes": 0}))
+    np.testing.assert_array_equal(inst.outputs(), model.outputs())
+    model.advance(0.01, (0.05, 0.0, 0.0))
+    np.testing.assert_array_equal(inst.step(0.01, (0.05, 0.0, 0.0)), model.outputs())
+    inst.free()
+
+
 # --------------------------------------------------------------------------- libcosim
 
 LIBCOSIM_BASELINE = r"""
