@@ -73,8 +73,18 @@ enum {
     CRANE_PROJECTION = 7
 };
 
+/* One column of a rope's Jacobian: dr(s)/dq_c = (kappa_c . f(s)) u_c, f the arc-length
+ * basis. kappa_c is a unit vector of the basis (kind >= 0) or, for the swing angles,
+ * lambda = (0, c_1..c_M, 1), the coefficients of s + u(s) (kind < 0). */
 typedef struct {
-    double B[2][MAXB][3][MAXN];  /* basis Jacobians, columns 0..n-1 used */
+    int gc, kind;
+    double u[3];
+} crane_col;
+
+typedef struct {
+    crane_col col[2][2 * MAXM + MAXM + 2];
+    int ncol[2];
+    double lam[2][MAXB];         /* coefficients of s + u(s) over the basis */
     double g[2][MAXB][3];        /* basis bias accelerations */
     double V[2][MAXB][3];        /* basis velocities */
     double P[2][MAXB][3];        /* basis positions */
@@ -88,27 +98,23 @@ static void kinematics(const crane_model *m, const double *pos, const double *ve
                        const double *acc, const double *q, const double *qd, crane_kin *k)
 {
     const int N = m->N, M = m->M, n = m->n, nb = m->nb;
-    for (int r = 0; r < 2; r++)
-        for (int a = 0; a < nb; a++)
-            for (int row = 0; row < 3; row++)
-                memset(k->B[r][a][row], 0, (size_t)n * sizeof(double));
-
     for (int r = 0; r < 2; r++) {
         const crane_rope *rp = &m->rope[r];
+        crane_col *col = k->col[r];
         const double X = pos[1 + r], Xd = vel[1 + r], Xdd = acc[1 + r];
         /* girder shape at the trolley, total time derivatives (spec §3) */
         double w = 0, wx = 0, wxx = 0, wd = 0, wdx = 0;
         double v = 0, vx = 0, vxx = 0, vd = 0, vdx = 0;
-        const double th = M_PI * X / m->L, s1 = sin(th), c1 = cos(th);
-        double sp = 0, cp = 1, si = s1, ci = c1;   /* sin, cos of (i-1) th and i th */
+        const double th = M_PI * X / m->L, c1 = cos(th);
+        double sp = 0, cp = 1, si = sin(th), ci = c1;   /* sin, cos of (i-1) th and i th */
         for (int i = 0; i < N; i++) {
             const double kw = (i + 1) * M_PI / m->L;
             const double S = si, Sp = kw * ci, Spp = -kw * kw * si;
             const double a = q[i], ad = qd[i], b = q[N + i], bd = qd[N + i];
             w += a * S; wx += a * Sp; wxx += a * Spp; wd += ad * S; wdx += ad * Sp;
             v += b * S; vx += b * Sp; vxx += b * Spp; vd += bd * S; vdx += bd * Sp;
-            k->B[r][0][1][N + i] = S;
-            k->B[r][0][2][i] = S;
+            col[i] = (crane_col){i, 0, {0, 0, S}};
+            col[N + i] = (crane_col){N + i, 0, {0, S, 0}};
             const double sn = 2 * c1 * si - sp, cn = 2 * c1 * ci - cp;
             sp = si; cp = ci; si = sn; ci = cn;
         }
@@ -135,27 +141,31 @@ static void kinematics(const crane_model *m, const double *pos, const double *ve
             ed[i] = ex[i] * txd + ey[i] * tyd;
             kap[i] = exx[i] * txd * txd + 2 * exy[i] * txd * tyd + eyy[i] * tyd * tyd;
         }
+        k->lam[r][0] = 0;
         for (int j = 0; j < M; j++) {
             const int ic = 2 * N + r * M + j, a = 1 + j;
             const double cj = q[ic], cjd = qd[ic];
+            col[2 * N + j] = (crane_col){ic, a, {e[0], e[1], e[2]}};
+            k->lam[r][a] = cj;
             for (int i = 0; i < 3; i++) {
-                k->B[r][a][i][ic] = e[i];
-                k->B[r][a][i][ix] = cj * ex[i];
-                k->B[r][a][i][iy] = cj * ey[i];
                 k->g[r][a][i] = 2 * cjd * ed[i] + cj * kap[i];
                 k->V[r][a][i] = cjd * e[i] + cj * ed[i];
                 k->P[r][a][i] = cj * e[i];
             }
         }
         const int as = M + 1;
+        k->lam[r][as] = 1;
+        col[2 * N + M] = (crane_col){ix, -1, {ex[0], ex[1], ex[2]}};
+        col[2 * N + M + 1] = (crane_col){iy, -1, {ey[0], ey[1], ey[2]}};
+        k->ncol[r] = 2 * N + M + 2;
         for (int i = 0; i < 3; i++) {
-            k->B[r][as][i][ix] = ex[i];
-            k->B[r][as][i][iy] = ey[i];
             k->g[r][as][i] = kap[i];
             k->V[r][as][i] = ed[i];
             k->P[r][as][i] = e[i];
         }
         /* lifting lug: the basis at s = l */
+        double lam_end = 0;
+        for (int a = 0; a < nb; a++) lam_end += k->lam[r][a] * rp->fend[a];
         for (int i = 0; i < 3; i++) {
             double gp = 0, vp = 0, pp = 0;
             for (int a = 0; a < nb; a++) {
@@ -164,19 +174,20 @@ static void kinematics(const crane_model *m, const double *pos, const double *ve
                 pp += rp->fend[a] * k->P[r][a][i];
             }
             k->gp[r][i] = gp; k->vp[r][i] = vp; k->p[r][i] = pp;
-            for (int c = 0; c < n; c++) {
-                double s = 0;
-                for (int a = 0; a < nb; a++) s += rp->fend[a] * k->B[r][a][i][c];
-                k->Jp[r][i][c] = s;
-            }
+            memset(k->Jp[r][i], 0, (size_t)n * sizeof(double));
         }
-        (void)rp;
+        for (int c = 0; c < k->ncol[r]; c++) {
+            const double sig = col[c].kind >= 0 ? rp->fend[col[c].kind] : lam_end;
+            for (int i = 0; i < 3; i++) k->Jp[r][i][col[c].gc] = sig * col[c].u[i];
+        }
     }
 }
 
 /* ------------------------------------------------------ mass, forces, constraint */
 
-/* M (n x n, row-major) and the generalized force f = Q_gravity - bias - dU/dq - damping */
+/* M (n x n, row-major) and the generalized force f = Q_gravity - bias - dU/dq - damping.
+ * Rope r contributes sum over its columns c, c' of (kappa_c W kappa_c') (u_c . u_c'):
+ * W the Gram of the basis, mass-weighted, with the trolley in W[0][0]. */
 static void assemble(const crane_model *m, const crane_kin *k, const double *acc,
                      const double *q, const double *qd, double *Mm, double *f)
 {
@@ -189,34 +200,43 @@ static void assemble(const crane_model *m, const crane_kin *k, const double *acc
         f[i] -= m->Ka[i] * q[i] + m->Da[i] * qd[i];
         f[N + i] -= m->Kb[i] * q[N + i] + m->Db[i] * qd[N + i] + m->mu * m->ints[i] * acc[0];
     }
-    double WB[3][MAXN], Wg[3];
     for (int r = 0; r < 2; r++) {
         const crane_rope *rp = &m->rope[r];
+        const crane_col *col = k->col[r];
+        const int nc = k->ncol[r];
+        const double *lam = k->lam[r];
+        double Wlam[MAXB], lWl = 0, Wg[MAXB][3], lamWg[3] = {0, 0, 0}, lwg = 0;
         for (int a = 0; a < nb; a++) {
-            /* WB = sum_b W_ab B_b ; Wg = sum_b W_ab g_b */
+            double s = 0;
+            for (int b = 0; b < nb; b++) s += rp->W[a * MAXB + b] * lam[b];
+            Wlam[a] = s;
+            lWl += lam[a] * s;
+            lwg += lam[a] * rp->wg[a];
+        }
+        /* Wg_a = sum_b W_ab g_b - g wg_a e_z: inertia bias minus gravity, per basis function */
+        for (int a = 0; a < nb; a++) {
             for (int i = 0; i < 3; i++) {
-                memset(WB[i], 0, (size_t)n * sizeof(double));
-                Wg[i] = 0;
+                double s = 0;
+                for (int b = 0; b < nb; b++) s += rp->W[a * MAXB + b] * k->g[r][b][i];
+                Wg[a][i] = s;
             }
-            for (int b = 0; b < nb; b++) {
-                const double wab = rp->W[a * MAXB + b];
-                if (wab == 0) continue;
-                for (int i = 0; i < 3; i++) {
-                    const double *Bb = k->B[r][b][i];
-                    for (int c = 0; c < n; c++) WB[i][c] += wab * Bb[c];
-                    Wg[i] += wab * k->g[r][b][i];
-                }
-            }
-            Wg[2] -= m->g * rp->wg[a];  /* gravity acts on the basis with weight wg */
-            for (int i = 0; i < 3; i++) {
-                const double *Ba = k->B[r][a][i];
-                for (int c = 0; c < n; c++) {
-                    const double bac = Ba[c];
-                    if (bac == 0) continue;
-                    double *Mrow = Mm + c * n;
-                    for (int c2 = 0; c2 < n; c2++) Mrow[c2] += bac * WB[i][c2];
-                    f[c] -= bac * Wg[i];
-                }
+            Wg[a][2] -= m->g * rp->wg[a];
+            for (int i = 0; i < 3; i++) lamWg[i] += lam[a] * Wg[a][i];
+        }
+        for (int c = 0; c < nc; c++) {
+            const crane_col *A = &col[c];
+            const double *Wg_c = A->kind >= 0 ? Wg[A->kind] : lamWg;
+            f[A->gc] -= A->u[0] * Wg_c[0] + A->u[1] * Wg_c[1] + A->u[2] * Wg_c[2];
+            for (int c2 = c; c2 < nc; c2++) {
+                const crane_col *B = &col[c2];
+                double kWk;
+                if (A->kind >= 0)
+                    kWk = B->kind >= 0 ? rp->W[A->kind * MAXB + B->kind] : Wlam[A->kind];
+                else
+                    kWk = B->kind >= 0 ? Wlam[B->kind] : lWl;
+                if (kWk == 0) continue;
+                const double uu = A->u[0] * B->u[0] + A->u[1] * B->u[1] + A->u[2] * B->u[2];
+                Mm[B->gc * n + A->gc] += kWk * uu;   /* lower triangle: B->gc >= A->gc */
             }
         }
         /* rope elasticity: static tension, stiffness, Kelvin-Voigt damping */
@@ -228,24 +248,37 @@ static void assemble(const crane_model *m, const crane_kin *k, const double *acc
             f[off + j] -= s;
         }
     }
-    /* cargo: inertia coupling both lugs, weight shared by them */
-    for (int r = 0; r < 2; r++)
-        for (int l = 0; l < 2; l++) {
-            const double C = m->C[2 * r + l];
-            for (int i = 0; i < 3; i++) {
-                const double *Jr = k->Jp[r][i], *Jl = k->Jp[l][i];
-                const double gl = k->gp[l][i];
-                for (int c = 0; c < n; c++) {
-                    if (Jr[c] == 0) continue;
-                    const double cj = C * Jr[c];
-                    double *Mrow = Mm + c * n;
-                    for (int c2 = 0; c2 < n; c2++) Mrow[c2] += cj * Jl[c2];
-                    f[c] -= cj * gl;
-                }
-            }
+    /* cargo: C = [[A, B], [B, A]], so sum_kl C_kl Jp_k^T Jp_l =
+     * (A + B)/2 Js^T Js + (A - B)/2 Jd^T Jd with Js = Jp_1 + Jp_2, Jd = Jp_2 - Jp_1 */
+    const double cs = 0.5 * (m->C[0] + m->C[1]), cd = 0.5 * (m->C[0] - m->C[1]);
+    double Js[3][MAXN], Jd[3][MAXN], gs[3], gd[3];
+    int nz[MAXN], nnz = 0;
+    for (int i = 0; i < 3; i++) {
+        gs[i] = k->gp[0][i] + k->gp[1][i];
+        gd[i] = k->gp[1][i] - k->gp[0][i];
+    }
+    for (int c = 0; c < n; c++) {
+        int any = 0;
+        for (int i = 0; i < 3; i++) {
+            Js[i][c] = k->Jp[0][i][c] + k->Jp[1][i][c];
+            Jd[i][c] = k->Jp[1][i][c] - k->Jp[0][i][c];
+            any |= Js[i][c] != 0 || Jd[i][c] != 0;
         }
-    for (int r = 0; r < 2; r++)
-        for (int c = 0; c < n; c++) f[c] += 0.5 * m->mp * m->g * k->Jp[r][2][c];
+        if (any) nz[nnz++] = c;
+    }
+    for (int a = 0; a < nnz; a++) {
+        const int c = nz[a];
+        f[c] -= cs * (Js[0][c] * gs[0] + Js[1][c] * gs[1] + Js[2][c] * gs[2])
+                + cd * (Jd[0][c] * gd[0] + Jd[1][c] * gd[1] + Jd[2][c] * gd[2])
+                - 0.5 * m->mp * m->g * Js[2][c];
+        for (int b = a; b < nnz; b++) {
+            const int c2 = nz[b];
+            Mm[c2 * n + c] += cs * (Js[0][c] * Js[0][c2] + Js[1][c] * Js[1][c2] + Js[2][c] * Js[2][c2])
+                              + cd * (Jd[0][c] * Jd[0][c2] + Jd[1][c] * Jd[1][c2] + Jd[2][c] * Jd[2][c2]);
+        }
+    }
+    for (int i = 0; i < n; i++)
+        for (int j = i + 1; j < n; j++) Mm[i * n + j] = Mm[j * n + i];
 }
 
 /* constraint Phi = |p2 - p1|^2 - d^2: gradient, time derivative and the right-hand side
@@ -271,35 +304,42 @@ static void constraint(const crane_model *m, const crane_kin *k, double *Phiq, d
            - 2 * (dp[0] * dg[0] + dp[1] * dg[1] + dp[2] * dg[2]);
 }
 
-/* in-place Cholesky factor (lower) of the n x n row-major matrix; 0 on success */
-static int cholesky(double *A, int n)
+/* In-place Cholesky factor (lower triangle) of the n x n row-major matrix, with the
+ * reciprocals of its diagonal in dinv; 0 on success. */
+static int cholesky(double *A, int n, double *dinv)
 {
     for (int j = 0; j < n; j++) {
-        double s = A[j * n + j];
-        for (int p = 0; p < j; p++) s -= A[j * n + p] * A[j * n + p];
+        const double *rj = A + j * n;
+        double s = rj[j];
+        for (int p = 0; p < j; p++) s -= rj[p] * rj[p];
         if (!(s > 0)) return -1;
-        const double ljj = sqrt(s);
-        A[j * n + j] = ljj;
+        const double inv = 1 / sqrt(s);
+        dinv[j] = inv;
         for (int i = j + 1; i < n; i++) {
-            double t = A[i * n + j];
-            for (int p = 0; p < j; p++) t -= A[i * n + p] * A[j * n + p];
-            A[i * n + j] = t / ljj;
+            double *ri = A + i * n;
+            double t = ri[j];
+            for (int p = 0; p < j; p++) t -= ri[p] * rj[p];
+            ri[j] = t * inv;
         }
     }
     return 0;
 }
 
-static void chol_solve(const double *L, int n, double *x)
+/* Solve L L^T x = b for two right-hand sides x, y at once (in place). */
+static void chol_solve2(const double *L, const double *dinv, int n, double *x, double *y)
 {
     for (int i = 0; i < n; i++) {
-        double s = x[i];
-        for (int p = 0; p < i; p++) s -= L[i * n + p] * x[p];
-        x[i] = s / L[i * n + i];
+        const double *ri = L + i * n;
+        double s = x[i], t = y[i];
+        for (int p = 0; p < i; p++) { s -= ri[p] * x[p]; t -= ri[p] * y[p]; }
+        x[i] = s * dinv[i];
+        y[i] = t * dinv[i];
     }
     for (int i = n - 1; i >= 0; i--) {
-        double s = x[i];
-        for (int p = i + 1; p < n; p++) s -= L[p * n + i] * x[p];
-        x[i] = s / L[i * n + i];
+        double s = x[i], t = y[i];
+        for (int p = i + 1; p < n; p++) { s -= L[p * n + i] * x[p]; t -= L[p * n + i] * y[p]; }
+        x[i] = s * dinv[i];
+        y[i] = t * dinv[i];
     }
 }
 
@@ -309,14 +349,13 @@ static int accelerations(const crane_model *m, const double *pos, const double *
                          double *qdd, double *lambda, crane_kin *k)
 {
     const int n = m->n;
-    double Mm[MAXN * MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs;
+    double Mm[MAXN * MAXN], dinv[MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs;
     kinematics(m, pos, vel, acc, q, qd, k);
     assemble(m, k, acc, q, qd, Mm, qdd);
     constraint(m, k, Phiq, &Phi, &Phid, &rhs);
-    if (cholesky(Mm, n)) return CRANE_SINGULAR_MASS;
-    chol_solve(Mm, n, qdd);
+    if (cholesky(Mm, n, dinv)) return CRANE_SINGULAR_MASS;
     memcpy(y, Phiq, (size_t)n * sizeof(double));
-    chol_solve(Mm, n, y);
+    chol_solve2(Mm, dinv, n, qdd, y);
     double s = 0, pz = 0;
     for (int c = 0; c < n; c++) { s += Phiq[c] * y[c]; pz += Phiq[c] * qdd[c]; }
     if (!(s > 0)) return CRANE_SINGULAR_CONSTRAINT;
@@ -358,15 +397,15 @@ static int project(const crane_model *m, const double *pos, const double *vel,
                    const double *acc, double *q, double *qd, crane_kin *k)
 {
     const int n = m->n;
-    double Mm[MAXN * MAXN], f[MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs_c;
+    double Mm[MAXN * MAXN], dinv[MAXN], f[MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs_c;
     for (int it = 0; it < 4; it++) {
         kinematics(m, pos, vel, acc, q, qd, k);
         constraint(m, k, Phiq, &Phi, &Phid, &rhs_c);
         if (fabs(Phi) <= 1e-15 * m->d * m->d && it > 0) break;
         assemble(m, k, acc, q, qd, Mm, f);
-        if (cholesky(Mm, n)) return CRANE_SINGULAR_MASS;
+        if (cholesky(Mm, n, dinv)) return CRANE_SINGULAR_MASS;
         memcpy(y, Phiq, (size_t)n * sizeof(double));
-        chol_solve(Mm, n, y);
+        chol_solve2(Mm, dinv, n, y, f);
         double s = 0;
         for (int c = 0; c < n; c++) s += Phiq[c] * y[c];
         if (!(s > 0)) return CRANE_SINGULAR_CONSTRAINT;
