@@ -82,9 +82,14 @@ class CraneModel:
         s.y[:n] = initial_coordinates(self.equations)
         s.drv[:] = [params.Y0, 0.0, params.X1_0, 0.0, params.X2_0, 0.0]
         s.h = 0.0
-        self._state = s
-        self._acc = np.zeros(3)
+        self._set(s, (ctypes.c_double * 3)())
         self._out = np.zeros(native.NOUT)
+        self._out_ptr = _ptr(self._out)
+        self._model_ref = ctypes.byref(self._model)
+
+    def _set(self, state: native.State, acc) -> None:
+        self._state, self._state_ref = state, ctypes.byref(state)
+        self._acc = acc      # the accelerations of the last step (they enter the outputs)
 
     @property
     def t(self) -> float:
@@ -106,19 +111,18 @@ class CraneModel:
     def advance(self, t_end: float, acc=(0.0, 0.0, 0.0)) -> None:
         """Integrate to t_end (s) with drive accelerations (girder, trolley 1, trolley 2),
         m/s2, held constant. Raises InputError or SolverError; the state is then unchanged."""
-        acc = np.array(acc, dtype=float)
-        for name, a in zip(INPUT_NAMES, acc):
+        buf = (ctypes.c_double * 3)(*acc)
+        for name, a in zip(INPUT_NAMES, buf):
             if not math.isfinite(a):
                 raise InputError(f"input {name} = {a} is not finite")
-        if not (math.isfinite(t_end) and t_end >= self.t):
+        if not (math.isfinite(t_end) and t_end >= self._state.t):
             raise InputError(f"end time {t_end} is not a finite time after {self.t}")
-        self._check_trolleys(t_end - self.t, acc)
-        status = native.lib.crane_advance(ctypes.byref(self._model), ctypes.byref(self._state),
-                                          t_end, _ptr(acc))
+        self._check_trolleys(t_end - self._state.t, buf)
+        status = native.lib.crane_advance(self._model_ref, self._state_ref, t_end, buf)
         if status:
             raise SolverError(f"integration from t = {self.t:.6g} s to {t_end:.6g} s failed: "
                               f"{native.STATUS[status]}")
-        self._acc = acc
+        self._acc = buf
 
     def _check_trolleys(self, dt: float, acc: np.ndarray) -> None:
         s, L = self._state, self.params.L
@@ -135,8 +139,8 @@ class CraneModel:
 
     def outputs(self) -> np.ndarray:
         """All outputs, in the order of crane.outputs.OUTPUTS, SI units."""
-        status = native.lib.crane_outputs(ctypes.byref(self._model), ctypes.byref(self._state),
-                                          _ptr(self._acc), _ptr(self._out))
+        status = native.lib.crane_outputs(self._model_ref, self._state_ref, self._acc,
+                                          self._out_ptr)
         if status:
             raise SolverError(f"outputs at t = {self.t:.6g} s: {native.STATUS[status]}")
         return self._out.copy()
@@ -145,14 +149,14 @@ class CraneModel:
         return dict(zip(OUTPUT_NAMES, self.outputs()))
 
     def get_state(self) -> bytes:
-        return bytes(self._state) + self._acc.tobytes()
+        return bytes(self._state) + bytes(self._acc)
 
     def set_state(self, data: bytes) -> None:
         size = ctypes.sizeof(native.State)
         if len(data) != size + 24:
             raise ValueError(f"a saved crane state has {size + 24} bytes, not {len(data)}")
-        self._state = native.State.from_buffer_copy(data[:size])
-        self._acc = np.frombuffer(data[size:], dtype=float).copy()
+        self._set(native.State.from_buffer_copy(data[:size]),
+                  (ctypes.c_double * 3).from_buffer_copy(data[size:]))
 
 
 __all__ = ["CraneModel", "Equations", "SolverError", "InputError", "ParameterError"]
