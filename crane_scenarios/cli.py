@@ -1,0 +1,106 @@
+"""crane-scenarios: run the paper's scenarios through the FMU and write figures and a report.
+
+    crane-scenarios run scenarios/case1.toml [more files ...] [--out DIR]
+    crane-scenarios run --all [--out DIR]
+    crane-scenarios check FILE ...        (validate scenario files, run nothing)
+    crane-scenarios list                  (the shipped scenarios)
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .scenario import ScenarioError, load, load_all
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def shipped_scenarios() -> list[Path]:
+    """The scenario files shipped with the project (scenarios/*.toml), cases in order."""
+    files = sorted(SCENARIO_DIR.glob("*.toml"))
+    if not files:
+        raise ScenarioError(f"no scenario files found in {SCENARIO_DIR}")
+    return files
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="crane-scenarios",
+        description="Run the elastic dual-trolley crane's scenarios (the paper's six cases and "
+                    "its validation) through the FMU with fmpy; write CSV time series, figures "
+                    "and a report.")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run scenario files and write the output folder")
+    r.add_argument("files", nargs="*", type=Path, help="scenario TOML files")
+    r.add_argument("--all", action="store_true",
+                   help=f"run every shipped scenario ({SCENARIO_DIR})")
+    r.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                   help="output folder, replaced as a whole when the run is complete "
+                        "(default: results)")
+    r.add_argument("--fmu", type=Path, default=None, metavar="FMU",
+                   help="use this FMU as it is (default: the project's FMU, rebuilt if it is "
+                        "missing or stale)")
+    r.add_argument("--jobs", "-j", type=int, default=None, metavar="N",
+                   help="worker processes (default: one per CPU core)")
+    r.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
+    c = sub.add_parser("check", help="validate scenario files without running them")
+    c.add_argument("files", nargs="*", type=Path)
+    c.add_argument("--all", action="store_true", help="check every shipped scenario")
+    sub.add_parser("list", help="list the shipped scenarios")
+    return p
+
+
+def _files(args, parser) -> list[Path]:
+    if args.all and args.files:
+        parser.error("give scenario files or --all, not both")
+    if args.all:
+        return shipped_scenarios()
+    if not args.files:
+        parser.error("give one or more scenario files, or --all")
+    return args.files
+
+
+def main(argv=None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "list":
+            for f in shipped_scenarios():
+                s = load(f)
+                print(f"{f}: {s.title} ({len(s.runs)} runs)")
+            return 0
+        files = _files(args, parser)
+        scenarios = load_all(files)
+        if args.command == "check":
+            for s in scenarios:
+                print(f"{s.path}: ok — {s.title}, {len(s.variants)} variants"
+                      + (f" + {s.reference.label}" if s.reference else ""))
+            return 0
+        from .runner import RunnerError, run
+
+        progress = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+        if args.jobs is not None and args.jobs < 1:
+            parser.error("--jobs must be at least 1")
+        try:
+            outcome = run(scenarios, out=args.out, fmu=args.fmu, workers=args.jobs,
+                          progress=progress)
+        except RunnerError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 1
+        held = sum(1 for _, r in outcome.findings if r.holds)
+        failed = [f.id for f, r in outcome.findings if r.holds is False]
+        print(f"wrote {outcome.out}/report.md ({held} findings hold"
+              + (f", not reproduced: {', '.join(failed)}" if failed else "")
+              + f") in {outcome.seconds:.1f} s")
+        return 0
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted; no output folder was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

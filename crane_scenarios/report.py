@@ -1,0 +1,139 @@
+"""report.md: the findings with their numbers and verdicts, then every scenario with its
+set-up, its measurements and its figures."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+VERDICT = {True: "**holds**", False: "**does not hold**", None: "not evaluated"}
+
+
+def _verdict(finding, result) -> str:
+    v = VERDICT[result.holds]
+    if result.holds is False and not finding.expected:
+        v += " (not reproduced — expected, see below)"
+    elif result.holds is False:
+        v += " (not reproduced)"
+    return v
+
+
+def _fmt(x, spec):
+    try:
+        if x != x:  # NaN
+            return "–"
+    except TypeError:
+        return str(x)
+    return format(x, spec)
+
+
+def _findings_section(evaluated) -> list[str]:
+    lines = ["## The paper's findings", "",
+             "Each finding of the paper (as summarised in the model's specification), the "
+             "criterion used to test it, the measured numbers, and whether it holds. Periods come "
+             "from zero crossings (counted with hysteresis, so ripples do not add crossings) or "
+             "from the highest spectral peak; amplitudes from the per-cycle peaks or half the "
+             "range; \"θx\"/\"θy\" are the angles of rope 1 unless stated.", "",
+             "| id | finding | verdict |", "|---|---|---|"]
+    for f, r in evaluated:
+        lines.append(f"| {f.id} | {f.claim} | {_verdict(f, r)} |")
+    lines.append("")
+    group = None
+    for f, r in evaluated:
+        if f.group != group:
+            group = f.group
+            lines += [f"### {group}", ""]
+        lines += [f"**{f.id}. {f.claim}** — {_verdict(f, r)}", "",
+                  f"*Criterion:* {f.criterion}", ""]
+        if r.holds is None:
+            lines += [f"*Not evaluated:* {r.note}.", ""]
+            continue
+        lines += [f"- {line}" for line in r.lines] + [""]
+        if r.holds is False and f.explanation:
+            lines += [f"*Why:* {f.explanation}", ""]
+        if not f.expected and r.holds is False:
+            lines += ["*This is one of the two findings that an independent prototype of the "
+                      "same model did not reproduce either; the model was not tuned to it.*", ""]
+        if not f.expected and r.holds:
+            lines += ["*Note: an independent prototype of the same model did not reproduce this "
+                      "finding; here it holds.*", ""]
+    return lines
+
+
+def _run_table(scenario, metrics) -> list[str]:
+    ms = [metrics[r.id] for r in scenario.runs if r.id in metrics]
+    if not ms:
+        return []
+    free = ms[0].free_angle.replace("theta", "θ").replace("X", "x").replace("Y", "y") or "–"
+    forced = ms[0].forced_angle.replace("theta", "θ").replace("X", "x").replace("Y", "y") or "–"
+    lines = [f"| run | z min–max (m) | z amplitude (mm) | z period (s) | {free} period (s) | "
+             f"{free} amplitude (rad) | {free} modulation | {forced} peak-to-peak (rad) | "
+             f"{forced} period (s) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for m in ms:
+        lines.append(
+            f"| {m.label} | {m.z_min:.4f}–{m.z_max:.4f} | {m.z_amplitude * 1e3:.1f} | "
+            f"{_fmt(m.z_period, '.4f')} | {_fmt(m.free_period, '.4f')} | "
+            f"{_fmt(m.free_amplitude, '.4f')} | {_fmt(100 * m.free_modulation, '.1f')} % | "
+            f"{_fmt(m.forced_peak_to_peak, '.3e')} | {_fmt(m.forced_period, '.4f')} |")
+    return lines + [""]
+
+
+def _setup(scenario) -> list[str]:
+    s = scenario
+    lines = []
+    if s.description:
+        lines += [" ".join(s.description.split()), ""]
+    vals = ", ".join(r.label.split(" = ", 1)[-1] for r in s.variants)
+    vparams = ", ".join(f"`{p}`" for p in s.vary_parameters)
+    lines.append(f"- varied: **{s.vary_name}**{f' ({s.vary_description})' if s.vary_description else ''}"
+                 f" = {vals}, written to {vparams}")
+    if any(tuple(vs) != tuple(s.values) for vs in s.vary_parameters.values()):
+        for p, vs in s.vary_parameters.items():
+            lines.append(f"  - `{p}` = {', '.join(f'{v:g}' for v in vs)}")
+    for name, prof in s.drive.items():
+        d = prof.as_dict()
+        kind = d.pop("profile")
+        lines.append(f"- drive `{name}`: {kind} " + ", ".join(f"{k} = {v}" for k, v in d.items()))
+    init = "static equilibrium" if s.parameters.get("init.equilibrium", True) else "undeformed (all elastic coordinates zero)"
+    angles = ", ".join(f"{k.split('.')[1]} = {v:g} rad" for k, v in s.parameters.items()
+                       if k.startswith("init.theta"))
+    lines.append(f"- initial state: {init}{'; ' + angles if angles else ''}")
+    lines.append(f"- {s.duration:g} s, communication step {s.step:g} s")
+    if s.reference is not None:
+        ref = ", ".join(f"`{k}` = {v}" for k, v in s.reference_parameters.items())
+        lines.append(f"- reference run \"{s.reference.label}\" (dashed in the figures): {ref}")
+    changed = {k: v for k, v in s.parameters.items() if not k.startswith("init.")}
+    if changed:
+        lines.append("- parameters: " + ", ".join(f"`{k}` = {v:g}" if isinstance(v, float) else f"`{k}` = {v}"
+                                                  for k, v in changed.items()))
+    return lines + [""]
+
+
+def write(path, scenarios, measured, evaluated, fmu_path=None, seconds=None) -> Path:
+    path = Path(path)
+    held = sum(1 for _, r in evaluated if r.holds)
+    failed = [f.id for f, r in evaluated if r.holds is False]
+    lines = ["# Elastic dual-trolley crane: the paper's scenarios", "",
+             f"Generated by `crane-scenarios` on {time.strftime('%Y-%m-%d %H:%M')}"
+             + (f" with the FMU `{Path(fmu_path).name}`" if fmu_path else "")
+             + (f" in {seconds:.1f} s" if seconds is not None else "") + ". "
+             f"Scenarios: {', '.join(s.name for s in scenarios)}. "
+             f"Every run went through the FMU with fmpy; its time series is the CSV next to the "
+             f"figures (one row per communication step, SI units, angles in rad).", "",
+             f"Findings: {held} hold, {len(failed)} do not hold"
+             + (f" ({', '.join(failed)})" if failed else "")
+             + f", {sum(1 for _, r in evaluated if r.holds is None)} not evaluated.", ""]
+    lines += _findings_section(evaluated)
+    lines += ["## Scenarios", ""]
+    for s in scenarios:
+        _, metrics = measured[s.name]
+        lines += [f"### {s.title}", "", f"File `{s.path.name}`.", ""]
+        lines += _setup(s)
+        lines += _run_table(s, metrics)
+        lines.append("Time series: " + ", ".join(f"[{r.label}]({s.name}/{r.id}.csv)" for r in s.runs)
+                     + ".")
+        lines.append("")
+        for fig in s.figures:
+            lines += [f"![{fig.title or fig.file}]({s.name}/{fig.file})", ""]
+    path.write_text("\n".join(lines))
+    return path

@@ -1,0 +1,259 @@
+"""Running scenarios through the FMU with fmpy, on all CPU cores, into an output folder.
+
+One function, :func:`simulate_run`, runs one run of a scenario (a variant or its reference)
+through the FMU. :func:`run` runs many scenarios: it builds the FMU if it is missing or
+stale, spreads the runs over a process pool, draws each scenario's figures as soon as its
+runs are done, evaluates the findings and writes the report. Everything is written into a
+hidden staging folder next to the output folder, which is renamed into place only when
+complete: a failed or interrupted run leaves the previous results untouched and no
+half-written folder under the output name.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from crane.outputs import OUTPUT_NAMES
+
+from .drives import input_signal
+
+MANIFEST = "manifest.json"
+
+
+class RunnerError(RuntimeError):
+    """The FMU could not be built or a run failed; the message says which."""
+
+
+# --------------------------------------------------------------------------- one run
+
+_MODEL_DESCRIPTIONS: dict = {}
+
+
+def simulate_run(fmu, start_values: dict, drive: dict, duration: float, step: float) -> np.ndarray:
+    """Run the FMU (a .fmu file or an extracted FMU folder) with fmpy for one parameter set.
+
+    start_values: FMU parameter name -> value; drive: drive name -> Profile. The drive
+    accelerations go in as fmpy's input table on the communication grid, so that over each
+    step [t_k, t_k + step] exactly the acceleration a(t_k) is applied (see drives.py).
+    Returns fmpy's structured array: 'time' and every output of the FMU.
+    """
+    from fmpy import read_model_description, simulate_fmu
+
+    key = str(fmu)
+    md = _MODEL_DESCRIPTIONS.get(key)
+    if md is None:
+        md = _MODEL_DESCRIPTIONS[key] = read_model_description(key)
+    return simulate_fmu(
+        key, model_description=md, validate=False, fmi_type="CoSimulation",
+        start_time=0.0, stop_time=duration, step_size=step, output_interval=step,
+        start_values=dict(start_values), input=input_signal(drive, duration, step),
+        output=list(OUTPUT_NAMES),
+    )
+
+
+def write_csv(path, result: np.ndarray) -> None:
+    """One row per communication point: time and every output (SI units, see docs)."""
+    names = result.dtype.names
+    table = np.column_stack([result[n] for n in names])
+    np.savetxt(path, table, fmt="%.10g", delimiter=",", header=",".join(names), comments="")
+
+
+def read_csv(path) -> np.ndarray:
+    """The structured array back from a CSV written by :func:`write_csv`."""
+    with open(path) as fh:
+        names = fh.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    out = np.zeros(len(data), dtype=[(n, float) for n in names])
+    for i, n in enumerate(names):
+        out[n] = data[:, i]
+    return out
+
+
+# --------------------------------------------------------------------------- workers
+
+def _run_job(fmu_dir, scenario, run, csv_path):
+    t0 = time.perf_counter()
+    try:
+        result = simulate_run(fmu_dir, run.start_values, scenario.drive, scenario.duration,
+                              scenario.step)
+    except Exception as e:  # fmpy raises on FMI errors; say which run failed
+        raise RunnerError(f"{scenario.name}, {run.label}: the FMU run failed: {e}") from None
+    # keep only plain float fields (fmpy's array may carry its own dtype details)
+    result = np.asarray(result).astype([(n, float) for n in result.dtype.names])
+    write_csv(csv_path, result)
+    return scenario.name, run.id, result, time.perf_counter() - t0
+
+
+def _figures_job(scenario, results, out_dir):
+    from . import figures
+
+    t0 = time.perf_counter()
+    paths = figures.draw(scenario, results, out_dir)
+    return scenario.name, [p.name for p in paths], time.perf_counter() - t0
+
+
+# --------------------------------------------------------------------------- FMU
+
+def default_fmu_path() -> Path:
+    import build_fmu
+
+    return Path(build_fmu.DEFAULT_OUT) / build_fmu.FMU_FILENAME
+
+
+def ensure_fmu(path=None, progress=print) -> Path:
+    """The FMU to run: path if given (must exist), else the project's FMU, rebuilt with
+    build_fmu if it is missing or older than its sources."""
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise RunnerError(f"FMU not found: {path}")
+        return path
+    import build_fmu
+
+    path = default_fmu_path()
+    if build_fmu.is_stale(path):
+        progress(f"building the FMU {path} (missing or older than its sources) ...")
+        t0 = time.perf_counter()
+        try:
+            path = Path(build_fmu.build(path.parent))
+        except Exception as e:
+            raise RunnerError(f"building the FMU failed: {e}") from None
+        progress(f"built {path.name} in {time.perf_counter() - t0:.1f} s")
+    return path
+
+
+# --------------------------------------------------------------------------- output folder
+
+def _check_target(out: Path) -> None:
+    """Refuse to replace a folder that is not an earlier output of this tool."""
+    if out.exists():
+        if not out.is_dir():
+            raise RunnerError(f"--out {out}: exists and is not a folder")
+        if any(out.iterdir()) and not (out / MANIFEST).is_file():
+            raise RunnerError(f"--out {out}: the folder exists, is not empty and holds no "
+                              f"{MANIFEST} (not an output of crane-scenarios); refusing to "
+                              f"replace it — choose another --out")
+
+
+def _publish(staging: Path, out: Path) -> None:
+    """Move the complete staging folder to out, replacing an earlier output."""
+    old = None
+    if out.exists():
+        old = out.parent / f".{out.name}.old-{os.getpid()}"
+        os.replace(out, old)
+    try:
+        os.replace(staging, out)
+    except BaseException:
+        if old is not None:
+            os.replace(old, out)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+# --------------------------------------------------------------------------- many runs
+
+@dataclass
+class Outcome:
+    out: Path
+    results: dict          # scenario name -> {run id: structured array}
+    measured: dict         # scenario name -> (Scenario, {run id: RunMetrics})
+    findings: list         # [(Finding, Result)]
+    seconds: float
+
+
+def run(scenarios, out="results", fmu=None, workers=None, progress=print) -> Outcome:
+    """Run every run of every scenario through the FMU and write the output folder."""
+    from . import findings as findings_mod
+    from . import metrics, report
+
+    t_start = time.perf_counter()
+    out = Path(out).resolve()
+    _check_target(out)
+    fmu_path = ensure_fmu(fmu, progress)
+    workers = workers or min(os.cpu_count() or 1, 8)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(staging, 0o777 & ~umask)  # mkdtemp makes it private; the result should not be
+    unpacked = Path(tempfile.mkdtemp(prefix="crane-scenarios-fmu-"))
+    try:
+        from fmpy import extract
+
+        extract(str(fmu_path), str(unpacked))
+        jobs = []
+        for s in scenarios:
+            (staging / s.name).mkdir()
+            # elastic runs first: they take longest, the rigid references fill the gaps
+            for r in sorted(s.runs, key=lambda r: r.reference):
+                jobs.append((s, r))
+        jobs.sort(key=lambda j: j[1].reference)
+        total = len(jobs)
+        progress(f"running {total} runs of {len(scenarios)} scenario(s) through "
+                 f"{fmu_path.name} with fmpy on {workers} process(es)")
+        results = {s.name: {} for s in scenarios}
+        by_name = {s.name: s for s in scenarios}
+        done = 0
+        figure_files = {}
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            pending = {pool.submit(_run_job, str(unpacked), s, r,
+                                   str(staging / s.name / f"{r.id}.csv")): ("run", s.name)
+                       for s, r in jobs}
+            while pending:
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    kind, name = pending.pop(fut)
+                    try:
+                        value = fut.result()
+                    except BaseException:
+                        for other in pending:
+                            other.cancel()
+                        raise
+                    if kind == "run":
+                        sname, rid, result, secs = value
+                        results[sname][rid] = result
+                        done += 1
+                        s = by_name[sname]
+                        label = next(r.label for r in s.runs if r.id == rid)
+                        progress(f"[{done:>{len(str(total))}}/{total}] {sname}: {label} "
+                                 f"({secs:.1f} s)")
+                        if len(results[sname]) == len(s.runs):
+                            pending[pool.submit(_figures_job, s, results[sname],
+                                                str(staging / sname))] = ("figures", sname)
+                    else:
+                        sname, files, secs = value
+                        figure_files[sname] = files
+                        progress(f"figures of {sname}: {len(files)} PNG ({secs:.1f} s)")
+        measured = {s.name: (s, metrics.measure(s, results[s.name])) for s in scenarios}
+        evaluated = findings_mod.evaluate(measured)
+        seconds = time.perf_counter() - t_start
+        report.write(staging / "report.md", scenarios, measured, evaluated,
+                     fmu_path=fmu_path, seconds=seconds)
+        manifest = {
+            "tool": "crane-scenarios",
+            "fmu": str(fmu_path),
+            "scenarios": {s.name: {"file": str(s.path), "runs": [f"{s.name}/{r.id}.csv" for r in s.runs],
+                                   "figures": [f"{s.name}/{f}" for f in figure_files.get(s.name, [])]}
+                          for s in scenarios},
+            "findings": {f.id: (None if r.holds is None else bool(r.holds)) for f, r in evaluated},
+            "seconds": round(seconds, 2),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        }
+        (staging / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+        _publish(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    finally:
+        shutil.rmtree(unpacked, ignore_errors=True)
+    return Outcome(out, results, measured, evaluated, time.perf_counter() - t_start)
