@@ -85,16 +85,11 @@ class FmuError(RuntimeError):
     """A failure reported to the importer (the message says what and why)."""
 
 
-def _kind_name(vr: int) -> str:
-    return _TYPES[vr] if 0 <= vr < _N_VARS else "none"
-
-
 class ElasticDualTrolleyCrane(Fmi2Slave):
     """Elastic dual-trolley overhead crane, FMI 2.0 co-simulation."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.modelName = "ElasticDualTrolleyCrane"
         # Current value of every variable, by value reference.
         self._values: list = [s.start for s in _PARAMETERS] + [0.0] * _N_IN + [0.0] * _N_OUT
         self._mode = _INSTANTIATED
@@ -223,7 +218,10 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         if self._model is not None and self._model_parameters == parameters:
             return
         model = self._new_model(parameters, self._t0)
-        outputs = model.outputs()
+        try:
+            outputs = model.outputs()
+        except crane.SolverError as e:
+            self._fail(f"initialization failed: {e}")
         if not all(math.isfinite(x) for x in outputs):
             bad = [o.name for o, x in zip(_OUTPUTS, outputs) if not math.isfinite(x)]
             self._fail(f"initialization failed: non-finite initial outputs {', '.join(bad)}")
@@ -265,15 +263,17 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
             self._fail(f"fmi2DoStep at t = {current_time!r} s, but the FMU is at t = {model.t!r} s")
         if step_size == 0.0:
             return True
+        before = model.get_state()  # a failed step leaves model and outputs as they were
         try:
             model.advance(current_time + step_size, self._values[_IN0:_OUT0])
+            outputs = model.outputs().tolist()
         except crane.InputError as e:
             self._fail(f"fmi2DoStep from t = {current_time!r} s failed: invalid input: {e}")
-        except crane.SolverError as e:
-            self._fail(f"fmi2DoStep from t = {current_time!r} s failed: {e}")
-        except Exception as e:  # a bug, not a documented failure: still say what happened
-            self._fail(f"fmi2DoStep from t = {current_time!r} s failed: {type(e).__name__}: {e}")
-        self._values[_OUT0:] = model.outputs().tolist()
+        except Exception as e:
+            model.set_state(before)
+            reason = str(e) if isinstance(e, crane.SolverError) else f"{type(e).__name__}: {e}"
+            self._fail(f"fmi2DoStep from t = {current_time!r} s failed: {reason}")
+        self._values[_OUT0:] = outputs
         return True
 
     def terminate(self):
@@ -332,6 +332,8 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
             raise FmuError("fmi2DeSerializeFMUstate: corrupt serialized state") from None
         if header.get("version") != _STATE_VERSION or header.get("layout") != _LAYOUT:
             raise FmuError("fmi2DeSerializeFMUstate: the state was serialized by another version of this FMU")
+        if header.get("mode") not in (_INSTANTIATED, _INITIALIZATION, _STEP, _TERMINATED):
+            raise FmuError("fmi2DeSerializeFMUstate: corrupt serialized state")
         model = bytes(data[n + 8 + size:]) if header["has_model"] else None
         return {"mode": header["mode"], "t0": header["t0"], "values": header["values"],
                 "model_parameters": header["model_parameters"], "model": model}
