@@ -47,6 +47,7 @@ class Finding:
     evaluate: Callable
     expected: bool = True              # False: an independent prototype did not reproduce it
     explanation: str = ""              # shown when the finding does not hold
+    paper: str = ""                    # what the paper reports in numbers, for scale
 
     def run(self, measured: dict) -> Result:
         missing = [s for s in self.scenarios if s not in measured]
@@ -353,7 +354,11 @@ FINDINGS: tuple[Finding, ...] = (
             "amplitude of the cargo's vertical (z) oscillation.",
             "in case 1, the dominant spectral period of z(t) and its half range both increase "
             "strictly as EA decreases.", ("case1",),
-            lambda m: _z_trend(m, "case1", "girder", -1, "EA decreases")),
+            lambda m: _z_trend(m, "case1", "girder", -1, "EA decreases"),
+            paper="for EA = 2.8e4 N the cargo height stays between 3.50 and 3.62 m (3.65 m for "
+            "2.8e3 N), and the 2.8e4 N and 2.8e3 N curves are in opposite phase at t = 10.5 s — "
+            "a larger period difference between the two stiff ropes than this model gives. (An "
+            "independent prototype of the same model gave 3.495–3.645 m for EA = 2.8e4 N.)"),
     Finding("G5", GT, "EA = 2.8e2 N modulates the amplitude of θx.",
             "in case 1, the θx envelope modulation at the smallest EA is at least twice that at "
             "the largest EA, and at least 5 %.", ("case1",), _f_modulation_ea, expected=False,

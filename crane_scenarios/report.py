@@ -48,6 +48,8 @@ def _findings_section(evaluated) -> list[str]:
             lines += [f"*Not evaluated:* {r.note}.", ""]
             continue
         lines += [f"- {line}" for line in r.lines] + [""]
+        if f.paper:
+            lines += [f"*The paper:* {f.paper}", ""]
         if r.holds is False and f.explanation:
             lines += [f"*Why:* {f.explanation}", ""]
         if not f.expected and r.holds is False:
@@ -123,6 +125,18 @@ def write(path, scenarios, measured, evaluated, fmu_path=None, seconds=None) -> 
              f"Findings: {held} hold, {len(failed)} do not hold"
              + (f" ({', '.join(failed)})" if failed else "")
              + f", {sum(1 for _, r in evaluated if r.holds is None)} not evaluated.", ""]
+    lines += [
+        "The model: a simply supported elastic girder (N sine modes in each bending plane), two "
+        "driven trolleys on it, two axially elastic ropes with distributed mass (M axial modes "
+        "each) and a rigid cargo hung from both ropes, its lug distance held by a constraint. "
+        "The drives are kinematic: the FMU takes the girder's and the trolleys' accelerations, "
+        "held constant over each communication step, and this tool feeds them to fmpy as an "
+        "input table on the communication grid, so each step applies exactly the acceleration "
+        "of the velocity profile's step. The \"inelastic\" reference (dashed in every figure) is "
+        "the same crane with a rigid girder and inextensible ropes (N = M = 0). The paper's "
+        "cases start *undeformed*: girder and ropes drop into their static deflection at t = 0 "
+        "and, without damping, keep oscillating about it; the validation starts from static "
+        "equilibrium.", ""]
     lines += _findings_section(evaluated)
     lines += ["## Scenarios", ""]
     for s in scenarios:

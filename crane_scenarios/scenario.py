@@ -253,7 +253,7 @@ def _parse_drive(ctx: _Ctx, data: dict) -> dict:
 
 def _parse_vary(ctx: _Ctx, data: dict, base: dict):
     vary = ctx.table(data, "vary", "[vary]")
-    ctx.only(vary, ("name", "unit", "description", "values", "parameters"), "[vary]")
+    ctx.only(vary, ("name", "unit", "description", "values", "labels", "parameters"), "[vary]")
     name = ctx.string(vary, "name", "[vary]")
     unit = ctx.string(vary, "unit", "[vary]", required=False, default="")
     description = ctx.string(vary, "description", "[vary]", required=False, default="")
@@ -262,6 +262,11 @@ def _parse_vary(ctx: _Ctx, data: dict, base: dict):
         raise ctx.error("[vary] values", f"must be a non-empty list of numbers, got {values!r}")
     if len(set(values)) != len(values):
         raise ctx.error("[vary] values", f"must be distinct, got {values!r}")
+    labels = vary.get("labels")
+    if labels is not None and not (isinstance(labels, list) and len(labels) == len(values)
+                                   and all(isinstance(x, str) and x for x in labels)):
+        raise ctx.error("[vary] labels", f"must be a list of {len(values)} non-empty strings (legend "
+                        f"texts, one per value), got {labels!r}")
     params = vary.get("parameters")
     out = {}
     if isinstance(params, list) and params and all(isinstance(p, str) for p in params):
@@ -282,7 +287,7 @@ def _parse_vary(ctx: _Ctx, data: dict, base: dict):
         if p in base:
             raise ctx.error(f'[vary] parameters "{p}"', "is also set in [parameters] or "
                             "[initial]; set it in one place only")
-    return name, unit, description, tuple(float(v) for v in values), out
+    return name, unit, description, tuple(float(v) for v in values), out, labels
 
 
 def _parse_parameters(ctx: _Ctx, data: dict) -> dict:
@@ -414,7 +419,7 @@ def load(path) -> Scenario:
 
     base = _parse_parameters(ctx, data)
     base.update(_parse_initial(ctx, data))
-    vname, vunit, vdesc, values, vparams = _parse_vary(ctx, data, base)
+    vname, vunit, vdesc, values, vparams, vlabels = _parse_vary(ctx, data, base)
     drive = _parse_drive(ctx, data)
     ref_label, ref_params = _parse_reference(ctx, data)
     figures = _parse_figures(ctx, data, name, ref_label is not None)
@@ -426,7 +431,8 @@ def load(path) -> Scenario:
         sv = dict(base)
         for p, vs in vparams.items():
             sv[p] = vs[i]
-        label = f"{vname} = {texts[i]}" + (f" {vunit}" if vunit and vunit != "1" else "")
+        label = (vlabels[i] if vlabels else
+                 f"{vname} = {texts[i]}" + (f" {vunit}" if vunit and vunit != "1" else ""))
         rid = _slug(f"{vname}_{texts[i]}")
         if rid in ids:
             rid = f"{rid}_{i + 1}"
