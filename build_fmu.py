@@ -52,7 +52,8 @@ DEFAULT_LICENSE = "MIT"
 DEFAULT_EXPERIMENT = {"startTime": "0.0", "stopTime": "60.0", "stepSize": "0.01"}
 
 # Files of the source tree that never go into the FMU.
-_IGNORED = shutil.ignore_patterns("__pycache__", "*.pyc", "*.pyo", ".*")
+KERNEL_PREFIX = "_kernel-"  # compiled kernels in crane/native, named after their sources
+_IGNORED = shutil.ignore_patterns("__pycache__", "*.pyc", "*.pyo", ".*", KERNEL_PREFIX + "*")
 
 # SI base units of FMI 2.0 <BaseUnit>, and the derived units the tables may use.
 _BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
@@ -228,8 +229,10 @@ def _source_files() -> list[Path]:
 
 
 def _ignored(path: Path, base: Path) -> bool:
+    """Not part of the package: caches, and compiled kernels (only the current one is
+    bundled, added by name; older ones left by earlier sources are never carried)."""
     return any(part == "__pycache__" or part.startswith(".") for part in path.relative_to(base).parts) \
-        or path.suffix in (".pyc", ".pyo")
+        or path.suffix in (".pyc", ".pyo") or path.name.startswith(KERNEL_PREFIX)
 
 
 def is_stale(fmu_path) -> bool:
@@ -244,7 +247,8 @@ def is_stale(fmu_path) -> bool:
     try:
         with zipfile.ZipFile(fmu_path) as z:
             bundled = {n[len("resources/crane/"):] for n in z.namelist()
-                       if n.startswith("resources/crane/") and not n.endswith("/")}
+                       if n.startswith("resources/crane/") and not n.endswith("/")
+                       and not Path(n).name.startswith(KERNEL_PREFIX)}
     except zipfile.BadZipFile:
         return True
     source = {p.relative_to(CRANE_DIR).as_posix() for p in CRANE_DIR.rglob("*")
@@ -271,21 +275,14 @@ def _compile_native_kernel() -> Path:
 
 # --------------------------------------------------------------------------- build
 
-def _patch_binaries(fmu_path: Path) -> bool:
-    """Replace pythonfmu's binaries by those of ``fmu_binary`` when that package exists."""
+def _patch_binaries(fmu_path: Path) -> None:
+    """Replace pythonfmu's binary by ``fmu_binary``'s: it runs in hosts without Python and
+    reports the slave's exceptions as fmi2Error instead of fmi2Fatal."""
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
-    try:
-        import fmu_binary
-    except ImportError as e:
-        if e.name != "fmu_binary":
-            raise
-        return False
-    patch = getattr(fmu_binary, "patch_fmu", None)
-    if patch is None:  # the directory exists, but not (yet) the package
-        return False
-    patch(fmu_path)
-    return True
+    import fmu_binary
+
+    fmu_binary.patch_fmu(fmu_path)
 
 
 def _validate(fmu_path: Path) -> None:
@@ -317,12 +314,8 @@ def _build_in_this_process(out_dir: Path) -> Path:
         stage.mkdir()
         shutil.copy2(SLAVE_FILE, stage / SLAVE_FILE.name)
         shutil.copytree(CRANE_DIR, stage / "crane", ignore=_IGNORED)
-        try:
-            bundled_kernel = stage / "crane" / kernel.resolve().relative_to(CRANE_DIR.resolve())
-        except ValueError:  # compiled into a user cache (crane/native not writable)
-            bundled_kernel = stage / "crane" / "native" / kernel.name
-        if not bundled_kernel.is_file():
-            shutil.copy2(kernel, bundled_kernel)
+        # the kernel compiled from these sources (next to them, or in a user cache folder)
+        shutil.copy2(kernel, stage / "crane" / "native" / kernel.name)
         raw = FmuBuilder.build_FMU(
             stage / SLAVE_FILE.name,
             dest=tmp / "raw",
