@@ -226,9 +226,11 @@ def test_fmu_bundles_the_model_package(fmu):
     names = set(zipfile.ZipFile(fmu).namelist())
     source = build_fmu.CRANE_DIR
     expected = {f"resources/crane/{p.relative_to(source).as_posix()}" for p in source.rglob("*")
-                if p.is_file() and "__pycache__" not in p.parts}
+                if p.is_file() and "__pycache__" not in p.parts
+                and not p.name.startswith(build_fmu.KERNEL_PREFIX)}
     assert expected <= names
-    assert any(n.startswith("resources/crane/native/") and n.endswith(".so") for n in names)
+    kernels = [n for n in names if n.startswith("resources/crane/native/" + build_fmu.KERNEL_PREFIX)]
+    assert len(kernels) == 1 and kernels[0].endswith(".so")  # the current one, never stale ones
     assert not any("__pycache__" in n or n.endswith(".pyc") for n in names)
     assert "resources/ElasticDualTrolleyCrane.py" in names
     assert not build_fmu.is_stale(fmu)
