@@ -263,17 +263,14 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
             self._fail(f"fmi2DoStep at t = {current_time!r} s, but the FMU is at t = {model.t!r} s")
         if step_size == 0.0:
             return True
-        before = model.get_state()  # a failed step leaves model and outputs as they were
-        try:
+        try:  # a failed step leaves the model (and so the outputs) as they were
             model.advance(current_time + step_size, self._values[_IN0:_OUT0])
-            outputs = model.outputs().tolist()
         except crane.InputError as e:
             self._fail(f"fmi2DoStep from t = {current_time!r} s failed: invalid input: {e}")
         except Exception as e:
-            model.set_state(before)
             reason = str(e) if isinstance(e, crane.SolverError) else f"{type(e).__name__}: {e}"
             self._fail(f"fmi2DoStep from t = {current_time!r} s failed: {reason}")
-        self._values[_OUT0:] = outputs
+        self._values[_OUT0:] = model.outputs().tolist()
         return True
 
     def terminate(self):

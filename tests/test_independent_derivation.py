@@ -39,7 +39,7 @@ try:
 except ImportError:  # running from a checkout without installing the project
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "fmu_src"))
     import crane
-from crane.model import CraneModel, Equations
+from crane.model import Equations
 
 RTOL = 1e-9
 
@@ -438,15 +438,11 @@ def test_energy_output(NM, report):
     """The energy output against T + U of the reference at random states."""
     params = make_params(*NM)
     ref_fun = ref_for(params)
-    model = CraneModel(params)
-    n = model.n
+    eq = Equations(params)
     rng = np.random.default_rng(4000 + 10 * NM[0] + NM[1])
     for k in range(N_STATES):
         q, qd, drives = random_state(params, rng, consistent=True)
-        model._state.y[:n] = q
-        model._state.y[n:2 * n] = qd
-        model._state.drv[:] = [drives[0], drives[1], drives[3], drives[4], drives[6], drives[7]]
-        E_k = model.output_dict()["energy"]
+        E_k = eq.outputs(q, qd, [drives[i] for i in (0, 1, 3, 4, 6, 7)])["energy"]
         r = ref_fun(q, qd, drives)
         e = abs(E_k - r["E"]) / max(abs(r["E"]), r["T"])
         _record(report, NM, "energy", e)

@@ -53,6 +53,18 @@ class Equations:
                                    _ptr(qd), _ptr(Mm), _ptr(f), _ptr(Phiq), _ptr(Phi))
         return Mm, f, Phiq, Phi[0]
 
+    def outputs(self, q, qd, drives, acc=(0.0, 0.0, 0.0)) -> dict:
+        """The outputs at any state: drives = (Y, Y', X1, X1', X2, X2'), SI units."""
+        n = self.n
+        s = native.State()
+        s.y[:n], s.y[n:2 * n], s.drv[:] = list(q), list(qd), list(drives)
+        out, acc = np.zeros(native.NOUT), np.ascontiguousarray(acc, dtype=float)
+        status = native.lib.crane_outputs(ctypes.byref(self.struct), ctypes.byref(s), _ptr(acc),
+                                          _ptr(out))
+        if status:
+            raise SolverError(native.STATUS[status])
+        return dict(zip(OUTPUT_NAMES, out))
+
     def accelerations(self, q, qd, pos, vel, acc):
         """q'' and the constraint multiplier lambda at a state."""
         n = self.n
@@ -86,6 +98,7 @@ class CraneModel:
         self._out = np.zeros(native.NOUT)
         self._out_ptr = _ptr(self._out)
         self._model_ref = ctypes.byref(self._model)
+        self._compute_outputs()
 
     def _set(self, state: native.State, acc) -> None:
         self._state, self._state_ref = state, ctypes.byref(state)
@@ -110,40 +123,42 @@ class CraneModel:
 
     def advance(self, t_end: float, acc=(0.0, 0.0, 0.0)) -> None:
         """Integrate to t_end (s) with drive accelerations (girder, trolley 1, trolley 2),
-        m/s2, held constant. Raises InputError or SolverError; the state is then unchanged."""
+        m/s2, held constant, and compute the outputs there. Raises InputError or
+        SolverError; the state and outputs are then unchanged."""
         buf = (ctypes.c_double * 3)(*acc)
-        for name, a in zip(INPUT_NAMES, buf):
-            if not math.isfinite(a):
-                raise InputError(f"input {name} = {a} is not finite")
-        if not (math.isfinite(t_end) and t_end >= self._state.t):
-            raise InputError(f"end time {t_end} is not a finite time after {self.t}")
-        self._check_trolleys(t_end - self._state.t, buf)
-        status = native.lib.crane_advance(self._model_ref, self._state_ref, t_end, buf)
+        status = native.lib.crane_step(self._model_ref, self._state_ref, t_end, buf,
+                                       self._out_ptr)
         if status:
-            raise SolverError(f"integration from t = {self.t:.6g} s to {t_end:.6g} s failed: "
-                              f"{native.STATUS[status]}")
+            raise self._failure(status, t_end, buf)
         self._acc = buf
 
-    def _check_trolleys(self, dt: float, acc: np.ndarray) -> None:
-        s, L = self._state, self.params.L
-        for k, name in ((1, "trolley1"), (2, "trolley2")):
-            x, v, a = s.drv[2 * k], s.drv[2 * k + 1], acc[k]
-            times = [dt]
-            if a != 0 and 0 < -v / a < dt:
-                times.append(-v / a)
-            for tau in times:
-                xt = x + v * tau + 0.5 * a * tau * tau
-                if not 0 <= xt <= L:
-                    raise InputError(f"input {name}.a = {a} drives {name} off the girder: "
-                                     f"x = {xt:.6g} m at t = {self.t + tau:.6g} s, outside [0, {L}] m")
+    def _failure(self, status: int, t_end: float, acc) -> Exception:
+        t = self._state.t
+        if status not in native.INPUT_FAILURES:
+            return SolverError(f"integration from t = {t:.6g} s to {t_end:.6g} s failed: "
+                               f"{native.STATUS[status]}")
+        for name, a in zip(INPUT_NAMES, acc):
+            if not math.isfinite(a):
+                return InputError(f"input {name} = {a} is not finite")
+        if status == 9:
+            return InputError(f"end time {t_end} is not a finite time after {t}")
+        k = status - 9
+        x, v, a = self._state.drv[2 * k], self._state.drv[2 * k + 1], acc[k]
+        dt = t_end - t
+        x_end = x + v * dt + 0.5 * a * dt * dt
+        return InputError(f"input trolley{k}.a = {a} drives trolley{k} off the girder within "
+                          f"[{t:.6g}, {t_end:.6g}] s (x = {x:.6g} m -> {x_end:.6g} m, "
+                          f"outside [0, {self.params.L}] m)")
 
     def outputs(self) -> np.ndarray:
-        """All outputs, in the order of crane.outputs.OUTPUTS, SI units."""
+        """All outputs at the current time, in the order of crane.outputs.OUTPUTS, SI units."""
+        return self._out.copy()
+
+    def _compute_outputs(self) -> None:
         status = native.lib.crane_outputs(self._model_ref, self._state_ref, self._acc,
                                           self._out_ptr)
         if status:
             raise SolverError(f"outputs at t = {self.t:.6g} s: {native.STATUS[status]}")
-        return self._out.copy()
 
     def output_dict(self) -> dict:
         return dict(zip(OUTPUT_NAMES, self.outputs()))
@@ -157,6 +172,7 @@ class CraneModel:
             raise ValueError(f"a saved crane state has {size + 24} bytes, not {len(data)}")
         self._set(native.State.from_buffer_copy(data[:size]),
                   (ctypes.c_double * 3).from_buffer_copy(data[size:]))
+        self._compute_outputs()
 
 
 __all__ = ["CraneModel", "Equations", "SolverError", "InputError", "ParameterError"]

@@ -88,7 +88,12 @@ STATUS = {
     5: "the lug-distance constraint became singular",
     6: "a rope swung beyond the model's range of swing angles",
     7: "the state could not be projected back onto the lug-distance constraint",
+    8: "an input is not finite",
+    9: "the end time is not a finite time after the current time",
+    10: "trolley 1 would leave the girder",
+    11: "trolley 2 would leave the girder",
 }
+INPUT_FAILURES = (8, 9, 10, 11)
 
 
 def _library_name() -> str:
@@ -151,9 +156,11 @@ def _load() -> ctypes.CDLL:
     dbl = P(ctypes.c_double)
     lib.crane_advance.argtypes = [P(Model), P(State), ctypes.c_double, dbl]
     lib.crane_outputs.argtypes = [P(Model), P(State), dbl, dbl]
+    lib.crane_step.argtypes = [P(Model), P(State), ctypes.c_double, dbl, dbl]
     lib.crane_equations.argtypes = [P(Model), dbl, dbl, dbl, dbl, dbl, dbl, dbl, dbl, dbl]
     lib.crane_accelerations.argtypes = [P(Model), dbl, dbl, dbl, dbl, dbl, dbl, dbl]
-    for f in (lib.crane_advance, lib.crane_outputs, lib.crane_equations, lib.crane_accelerations):
+    for f in (lib.crane_advance, lib.crane_step, lib.crane_outputs, lib.crane_equations,
+              lib.crane_accelerations):
         f.restype = ctypes.c_int
     return lib
 

@@ -70,7 +70,8 @@ typedef struct {
 enum {
     CRANE_OK = 0, CRANE_NONFINITE = 1, CRANE_STEP_UNDERFLOW = 2, CRANE_TOO_MANY_STEPS = 3,
     CRANE_SINGULAR_MASS = 4, CRANE_SINGULAR_CONSTRAINT = 5, CRANE_SWING_OVER = 6,
-    CRANE_PROJECTION = 7
+    CRANE_PROJECTION = 7, CRANE_BAD_INPUT = 8, CRANE_BAD_TIME = 9, CRANE_TROLLEY1_OFF = 10,
+    CRANE_TROLLEY2_OFF = 11
 };
 
 /* One column of a rope's Jacobian: dr(s)/dq_c = (kappa_c . f(s)) u_c, f the arc-length
@@ -662,4 +663,32 @@ int crane_sizes(int *sizes)
     sizes[2] = MAXM;
     sizes[3] = CRANE_NOUT;
     return 0;
+}
+
+/* One communication step: the drives' inputs checked, the state advanced to t_end, the
+ * outputs computed. On any failure the state is left as it was. */
+int crane_step(const crane_model *m, crane_state *s, double t_end, const double *acc,
+               double *out)
+{
+    if (!all_finite(acc, 3)) return CRANE_BAD_INPUT;
+    if (!(isfinite(t_end) && t_end >= s->t)) return CRANE_BAD_TIME;
+    const double dt = t_end - s->t;
+    for (int k = 1; k <= 2; k++) {   /* the trolley must stay on the girder over the step */
+        const double x = s->drv[2 * k], v = s->drv[2 * k + 1], a = acc[k];
+        double lo = x + v * dt + 0.5 * a * dt * dt, hi = lo;
+        if (x < lo) lo = x;
+        if (x > hi) hi = x;
+        if (a != 0 && -v / a > 0 && -v / a < dt) {
+            const double xe = x - 0.5 * v * v / a;
+            if (xe < lo) lo = xe;
+            if (xe > hi) hi = xe;
+        }
+        if (lo < 0 || hi > m->L) return k == 1 ? CRANE_TROLLEY1_OFF : CRANE_TROLLEY2_OFF;
+    }
+    const crane_state before = *s;
+    int status = crane_advance(m, s, t_end, acc);
+    if (status) return status;
+    status = crane_outputs(m, s, acc, out);
+    if (status) *s = before;
+    return status;
 }
