@@ -266,6 +266,12 @@ def _f_little_influence(name, what):
                  f"θx peak-to-peak {m.forced_peak_to_peak:.3e} rad, phase means "
                  + " / ".join(f"{x:+.2e}" for x in m.forced_means) + " rad" for m in vs]
         lines.append(f"spread over {what}: " + ", ".join(f"{k} {_pct(v)}" for k, v in s.items()))
+        if all(m.theta_deviation for m in vs):
+            lines.append("not part of the verdict — the waveforms' deviation from the inelastic run "
+                         "(relative rms; phase drift and ripples count here, not in amplitude or "
+                         "period): " + "; ".join(
+                             f"{m.label}: θy {_pct(m.theta_deviation['thetaY'])}, θx "
+                             f"{_pct(m.theta_deviation['thetaX'])}" for m in vs))
         pair = {"case4": "case3", "case6": "case5"}[name]
         if pair in measured:
             g = _variants(measured, pair, "girder")

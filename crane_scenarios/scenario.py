@@ -184,6 +184,9 @@ def _format_values(values) -> list[str]:
     return out
 
 
+UNIT_DISPLAY = {"N.m2": "N·m²", "kg.m2": "kg·m²", "m/s2": "m/s²"}
+
+
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9.+-]+", "_", text).strip("_")
 
@@ -432,7 +435,8 @@ def load(path) -> Scenario:
         for p, vs in vparams.items():
             sv[p] = vs[i]
         label = (vlabels[i] if vlabels else
-                 f"{vname} = {texts[i]}" + (f" {vunit}" if vunit and vunit != "1" else ""))
+                 f"{vname} = {texts[i]}"
+                 + (f" {UNIT_DISPLAY.get(vunit, vunit)}" if vunit and vunit != "1" else ""))
         rid = _slug(f"{vname}_{texts[i]}")
         if rid in ids:
             rid = f"{rid}_{i + 1}"
