@@ -5,6 +5,7 @@ black dashed line; every axis is labelled with its unit and every legend names t
 """
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -55,8 +56,7 @@ def _plt():
 
 def _finish(fig, ax_with_legend, title, path):
     handles, labels = ax_with_legend.get_legend_handles_labels()
-    if title:
-        fig.suptitle(title, fontsize=11)
+    fig.suptitle(title, fontsize=11)
     fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), frameon=False,
                fontsize=9)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
@@ -138,6 +138,8 @@ def draw(scenario, results: dict, out_dir) -> list[Path]:
     paths = []
     for spec in scenario.figures:
         path = out_dir / spec.file
+        if not spec.title:
+            spec = dataclasses.replace(spec, title=scenario.title)
         KINDS[spec.kind](scenario, results, spec, path)
         paths.append(path)
     return paths

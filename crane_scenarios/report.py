@@ -65,8 +65,13 @@ def _run_table(scenario, metrics) -> list[str]:
     ms = [metrics[r.id] for r in scenario.runs if r.id in metrics]
     if not ms:
         return []
-    free = ms[0].free_angle.replace("theta", "θ").replace("X", "x").replace("Y", "y") or "–"
-    forced = ms[0].forced_angle.replace("theta", "θ").replace("X", "x").replace("Y", "y") or "–"
+    if not ms[0].free_angle:  # not a pure girder travel or traverse: no free/forced swing
+        lines = ["| run | z min–max (m) | z amplitude (mm) | z period (s) |", "|---|---|---|---|"]
+        lines += [f"| {m.label} | {m.z_min:.4f}–{m.z_max:.4f} | {m.z_amplitude * 1e3:.1f} | "
+                  f"{_fmt(m.z_period, '.4f')} |" for m in ms]
+        return lines + [""]
+    free = ms[0].free_angle.replace("theta", "θ").replace("X", "x").replace("Y", "y")
+    forced = ms[0].forced_angle.replace("theta", "θ").replace("X", "x").replace("Y", "y")
     lines = [f"| run | z min–max (m) | z amplitude (mm) | z period (s) | {free} period (s) | "
              f"{free} amplitude (rad) | {free} modulation | {forced} peak-to-peak (rad) | "
              f"{forced} period (s) |",

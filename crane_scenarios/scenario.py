@@ -230,7 +230,7 @@ def _parse_profile(ctx: _Ctx, where: str, data) -> Profile:
 
 
 def _parse_drive(ctx: _Ctx, data: dict) -> dict:
-    drive = ctx.table(data, "drive", "[drive]")
+    drive = ctx.table(data, "drive", "top level")
     allowed = (*DRIVES, "trolleys")
     ctx.only(drive, allowed, "[drive]")
     if "trolleys" in drive and ("trolley1" in drive or "trolley2" in drive):
@@ -255,7 +255,7 @@ def _parse_drive(ctx: _Ctx, data: dict) -> dict:
 
 
 def _parse_vary(ctx: _Ctx, data: dict, base: dict):
-    vary = ctx.table(data, "vary", "[vary]")
+    vary = ctx.table(data, "vary", "top level")
     ctx.only(vary, ("name", "unit", "description", "values", "labels", "parameters"), "[vary]")
     name = ctx.string(vary, "name", "[vary]")
     unit = ctx.string(vary, "unit", "[vary]", required=False, default="")
@@ -294,7 +294,7 @@ def _parse_vary(ctx: _Ctx, data: dict, base: dict):
 
 
 def _parse_parameters(ctx: _Ctx, data: dict) -> dict:
-    params = ctx.table(data, "parameters", "[parameters]", required=False) or {}
+    params = ctx.table(data, "parameters", "top level", required=False) or {}
     out = {}
     for k, v in params.items():
         if k.startswith("init."):
@@ -305,7 +305,7 @@ def _parse_parameters(ctx: _Ctx, data: dict) -> dict:
 
 
 def _parse_initial(ctx: _Ctx, data: dict) -> dict:
-    init = ctx.table(data, "initial", "[initial]")
+    init = ctx.table(data, "initial", "top level")
     ctx.only(init, ("state", *INITIAL_ANGLES), "[initial]")
     state = init.get("state")
     if state not in INITIAL_STATES:
@@ -322,7 +322,7 @@ def _parse_initial(ctx: _Ctx, data: dict) -> dict:
 
 
 def _parse_reference(ctx: _Ctx, data: dict):
-    ref = ctx.table(data, "reference", "[reference]", required=False)
+    ref = ctx.table(data, "reference", "top level", required=False)
     if ref is None:
         return None, {}
     ctx.only(ref, ("label", "parameters"), "[reference]")

@@ -472,6 +472,8 @@ def test_cli_run_writes_a_complete_folder(tmp_path, capsys):
     assert not (out / "short").exists() and (out / "other").is_dir()
 
 
+@pytest.mark.skipif(__import__("multiprocessing").get_start_method() != "fork",
+                    reason="the patched run function reaches the workers only when they fork")
 def test_failed_run_leaves_previous_results_untouched(tmp_path, monkeypatch):
     out = tmp_path / "out"
     assert cli.main(["run", str(_short(tmp_path)), "--out", str(out), "-q"]) == 0
