@@ -74,3 +74,9 @@ def test_state_round_trip_is_bit_exact():
     assert np.array_equal(m.outputs(), first)
     with pytest.raises(ValueError):
         m.set_state(saved[:-1])
+
+
+def test_parameter_table_covers_every_field():
+    from crane.parameters import PARAMETERS
+    assert [s.attr for s in PARAMETERS] == list(Parameters.__dataclass_fields__)
+    assert Parameters.from_fmi({s.fmi_name: s.start for s in PARAMETERS}) == Parameters()

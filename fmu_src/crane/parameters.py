@@ -1,9 +1,10 @@
 """Physical parameters of the crane, in SI units, and their validation.
 
 One table, ``PARAMETERS``, says for every parameter its FMI name, its attribute on
-:class:`Parameters`, its unit, its baseline value (spec §7, §8 case 1 middle variant), a
-description and the range it must lie in. The FMU, the scenario files and the tests all
-read this table; nothing else restates a default.
+:class:`Parameters`, its unit, a description and the range it must lie in; the defaults of
+:class:`Parameters` are the baseline values (spec §7, §8 case 1 middle variant), and the
+table's ``start`` reads them there. The FMU, the scenario files and the tests all read
+these two; nothing else restates a default.
 """
 from __future__ import annotations
 
@@ -27,41 +28,45 @@ class Spec:
     fmi_name: str
     attr: str
     unit: str
-    start: float | int | bool
     description: str
     kind: str = "Real"          # Real, Integer or Boolean
     positive: bool = False      # must be > 0
     nonnegative: bool = False   # must be >= 0
 
+    @property
+    def start(self):
+        """The baseline value: the default of the Parameters field."""
+        return Parameters.__dataclass_fields__[self.attr].default
+
 
 PARAMETERS: tuple[Spec, ...] = (
-    Spec("girder.L", "L", "m", 10.5, "Girder span between its simple supports", positive=True),
-    Spec("girder.mu", "mu", "kg/m", 0.4, "Girder mass per unit length", positive=True),
-    Spec("girder.EIw", "EI_w", "N.m2", 4.5e3, "Girder bending stiffness in the vertical plane (deflection w, along z)", positive=True),
-    Spec("girder.EIv", "EI_v", "N.m2", 4.5e3, "Girder bending stiffness in the horizontal plane (deflection v, along y)", positive=True),
-    Spec("girder.modes", "n_girder", "", 3, "Number N of sine modes per bending plane (0 = rigid girder)", kind="Integer"),
-    Spec("girder.zeta", "zeta_girder", "1", 0.0, "Modal damping ratio of the girder's bending modes", nonnegative=True),
-    Spec("girder.y0", "Y0", "m", 0.0, "Initial girder position along its travel direction y"),
-    Spec("trolley1.m", "m1", "kg", 0.21, "Mass of trolley 1", positive=True),
-    Spec("trolley2.m", "m2", "kg", 0.21, "Mass of trolley 2", positive=True),
-    Spec("trolley1.x0", "X1_0", "m", 4.0, "Initial position of trolley 1 along the span x"),
-    Spec("trolley2.x0", "X2_0", "m", 6.5, "Initial position of trolley 2 along the span x"),
-    Spec("rope1.l", "l1", "m", 3.5, "Loaded static length of rope 1", positive=True),
-    Spec("rope2.l", "l2", "m", 3.5, "Loaded static length of rope 2", positive=True),
-    Spec("rope.mu", "mu_r", "kg/m", 0.005, "Rope mass per unit length (both ropes)", positive=True),
-    Spec("rope1.EA", "EA1", "N", 2.8e3, "Tensile stiffness of rope 1", positive=True),
-    Spec("rope2.EA", "EA2", "N", 2.8e3, "Tensile stiffness of rope 2", positive=True),
-    Spec("rope.modes", "n_rope", "", 1, "Number M of axial Ritz modes per rope (0 = inextensible ropes)", kind="Integer"),
-    Spec("rope.zeta", "zeta_rope", "1", 0.0, "Kelvin-Voigt damping ratio of the cargo's bounce on a rope", nonnegative=True),
-    Spec("cargo.m", "mp", "kg", 1.05, "Cargo mass", positive=True),
-    Spec("cargo.d", "d", "m", 2.5, "Distance between the cargo's two lifting lugs", positive=True),
-    Spec("cargo.J", "J", "kg.m2", 0.7875, "Cargo moment of inertia about a transverse axis through its mass centre", nonnegative=True),
-    Spec("g", "g", "m/s2", 9.81, "Gravitational acceleration (along +z, downward)", positive=True),
-    Spec("init.thetaX1", "theta_x1", "rad", 0.0, "Initial in-plane swing angle of rope 1"),
-    Spec("init.thetaY1", "theta_y1", "rad", 0.0, "Initial out-of-plane swing angle of rope 1"),
-    Spec("init.thetaX2", "theta_x2", "rad", 0.0, "Initial in-plane swing angle of rope 2 (adjusted to satisfy the lug-distance constraint)"),
-    Spec("init.thetaY2", "theta_y2", "rad", 0.0, "Initial out-of-plane swing angle of rope 2"),
-    Spec("init.equilibrium", "equilibrium", "", True, "Start from static equilibrium (true) or with all elastic coordinates zero (false)", kind="Boolean"),
+    Spec("girder.L", "L", "m", "Girder span between its simple supports", positive=True),
+    Spec("girder.mu", "mu", "kg/m", "Girder mass per unit length", positive=True),
+    Spec("girder.EIw", "EI_w", "N.m2", "Girder bending stiffness in the vertical plane (deflection w, along z)", positive=True),
+    Spec("girder.EIv", "EI_v", "N.m2", "Girder bending stiffness in the horizontal plane (deflection v, along y)", positive=True),
+    Spec("girder.modes", "n_girder", "", "Number N of sine modes per bending plane (0 = rigid girder)", kind="Integer"),
+    Spec("girder.zeta", "zeta_girder", "1", "Modal damping ratio of the girder's bending modes", nonnegative=True),
+    Spec("girder.y0", "Y0", "m", "Initial girder position along its travel direction y"),
+    Spec("trolley1.m", "m1", "kg", "Mass of trolley 1", positive=True),
+    Spec("trolley2.m", "m2", "kg", "Mass of trolley 2", positive=True),
+    Spec("trolley1.x0", "X1_0", "m", "Initial position of trolley 1 along the span x"),
+    Spec("trolley2.x0", "X2_0", "m", "Initial position of trolley 2 along the span x"),
+    Spec("rope1.l", "l1", "m", "Loaded static length of rope 1", positive=True),
+    Spec("rope2.l", "l2", "m", "Loaded static length of rope 2", positive=True),
+    Spec("rope.mu", "mu_r", "kg/m", "Rope mass per unit length (both ropes)", positive=True),
+    Spec("rope1.EA", "EA1", "N", "Tensile stiffness of rope 1", positive=True),
+    Spec("rope2.EA", "EA2", "N", "Tensile stiffness of rope 2", positive=True),
+    Spec("rope.modes", "n_rope", "", "Number M of axial Ritz modes per rope (0 = inextensible ropes)", kind="Integer"),
+    Spec("rope.zeta", "zeta_rope", "1", "Kelvin-Voigt damping ratio of the cargo's bounce on a rope", nonnegative=True),
+    Spec("cargo.m", "mp", "kg", "Cargo mass", positive=True),
+    Spec("cargo.d", "d", "m", "Distance between the cargo's two lifting lugs", positive=True),
+    Spec("cargo.J", "J", "kg.m2", "Cargo moment of inertia about a transverse axis through its mass centre", nonnegative=True),
+    Spec("g", "g", "m/s2", "Gravitational acceleration (along +z, downward)", positive=True),
+    Spec("init.thetaX1", "theta_x1", "rad", "Initial in-plane swing angle of rope 1"),
+    Spec("init.thetaY1", "theta_y1", "rad", "Initial out-of-plane swing angle of rope 1"),
+    Spec("init.thetaX2", "theta_x2", "rad", "Initial in-plane swing angle of rope 2 (adjusted to satisfy the lug-distance constraint)"),
+    Spec("init.thetaY2", "theta_y2", "rad", "Initial out-of-plane swing angle of rope 2"),
+    Spec("init.equilibrium", "equilibrium", "", "Start from static equilibrium (true) or with all elastic coordinates zero (false)", kind="Boolean"),
 )
 
 BY_FMI_NAME = {s.fmi_name: s for s in PARAMETERS}
