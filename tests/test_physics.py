@@ -36,6 +36,18 @@ def test_energy_is_conserved_from_undeformed_start(params):
     assert np.ptp(r["girder.wMid"]) > 1.5 * sag
 
 
+def test_damping_only_dissipates():
+    p = BASE.replace(equilibrium=False, theta_x1=0.05, theta_x2=0.05, zeta_girder=0.1,
+                     zeta_rope=0.1)
+    r = simulate(p, 30.0, 0.01)
+    E = r["energy"]
+    assert np.all(np.diff(E) <= 1e-9 * abs(E[0]))     # never gains energy, drives at rest
+    assert E[0] - E[-1] > 0.1                          # and loses the vibration's (J)
+    # the girder settles into its static sag: the equilibrium start's value
+    sag = CraneModel(p.replace(equilibrium=True)).output_dict()["girder.wMid"]
+    assert r["girder.wMid"][-200:].mean() == pytest.approx(sag, rel=1e-3)
+
+
 def test_constraint_holds_over_600_s():
     p = BASE.replace(theta_x1=0.05, theta_x2=0.05, theta_y1=0.03, theta_y2=0.03)
     r = simulate(p, 600.0, 0.5)
