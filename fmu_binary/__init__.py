@@ -10,8 +10,9 @@ variable ``CRANE_FMU_PYTHON`` (a python executable) overrides the record.
 
 The binary drives pythonfmu's Python-side ``Fmi2Slave`` API exactly as pythonfmu's wrapper does,
 but reports a Python exception raised in a slave method as fmi2Error with its type and message
-(pythonfmu 0.7 reports fmi2Fatal), and fails at fmi2Instantiate with a log message when the
-interpreter cannot be found.
+(pythonfmu 0.7 reports fmi2Fatal), fails at fmi2Instantiate with a log message when the
+interpreter cannot be found, and serves fmi2GetReal/fmi2SetReal from a slave's value buffer
+without calling Python when the slave offers one (``_fast_access``, see ``src/glue.py``).
 """
 from __future__ import annotations
 

@@ -3,7 +3,9 @@
 Thin by design: it registers the FMI variables from the tables of the model package
 (``PARAMETERS``, ``INPUTS``, ``OUTPUTS``), builds the model in exitInitializationMode (so
 parameters set before take effect), advances it in doStep and copies its outputs. Physics,
-validation and integration are the model's.
+validation and integration are the model's. The values live in one float64 buffer by value
+reference, which the project's FMU binary reads and writes itself in step mode (fmi2GetReal,
+fmi2SetReal of inputs) without calling Python: per step, only doStep runs Python code.
 
 The model package is the copy bundled in the FMU (``resources/crane``), loaded under a private
 module name, so the FMU runs its own model even in a process that imports another ``crane``.
@@ -24,6 +26,7 @@ import sys
 import zlib
 from pathlib import Path
 
+import numpy as np
 from pythonfmu import Boolean, Fmi2Slave, Integer, Real
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
 
@@ -73,6 +76,18 @@ _TYPES = tuple(s.kind for s in _PARAMETERS) + ("Real",) * (_N_IN + _N_OUT)
 _VRS_OF_TYPE = {kind: frozenset(vr for vr, t in enumerate(_TYPES) if t == kind)
                 for kind in ("Real", "Integer", "Boolean", "String")}
 _INPUT_VRS = frozenset(range(_IN0, _OUT0))
+_PY_TYPE = {"Real": float, "Integer": int, "Boolean": bool}
+_AS_TYPE = tuple(_PY_TYPE[t] for t in _TYPES)  # a stored (float) value as its variable's type
+
+# Access flags for the FMU binary's fast path (fmu_binary/src/glue.py, fast_access): bit
+# _READ lets fmi2GetReal copy the value straight from the value buffer, bit _WRITE lets
+# fmi2SetReal store it there, without a call into Python. Set only in step mode, where that
+# is all get_real and set_real do: every Real variable is readable, the inputs writable.
+# Anything else (another mode, another type, a parameter or an output to set, an unknown
+# value reference) takes the Python path below, which checks and reports.
+_READ, _WRITE = 1, 2
+_STEP_ACCESS = np.array([(_READ | _WRITE if vr in _INPUT_VRS else _READ) if t == "Real" else 0
+                         for vr, t in enumerate(_TYPES)], dtype=np.uint8)
 
 _STATE_MAGIC = b"ElasticDualTrolleyCrane FMU state\n"
 _STATE_VERSION = 1
@@ -90,15 +105,19 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        # Current value of every variable, by value reference.
-        self._values: list = [s.start for s in _PARAMETERS] + [0.0] * _N_IN + [0.0] * _N_OUT
+        # Current value of every variable, by value reference, as float64 (Integer and Boolean
+        # parameters as whole numbers, _AS_TYPE restores their type). The FMU binary holds the
+        # addresses of _values and _access: both are changed in place, never replaced.
+        self._values = np.array([float(s.start) for s in _PARAMETERS] + [0.0] * (_N_IN + _N_OUT))
+        self._inputs, self._outputs = self._values[_IN0:_OUT0], self._values[_OUT0:]  # views
+        self._access = np.zeros(_N_VARS, dtype=np.uint8)
         self._mode = _INSTANTIATED
         self._t0 = 0.0
         self._model = None
         self._model_parameters = None  # the parameter values self._model was built with
 
         def getter(vr):
-            return lambda: self._values[vr]
+            return lambda: _AS_TYPE[vr](self._values[vr])
 
         def setter(vr):
             return lambda value: self._set(vr, value)
@@ -122,6 +141,15 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
                                         initial=Fmi2Initial.calculated,
                                         description=o.description, getter=getter(vr), setter=setter(vr)),
                                    nested=False)
+
+    def _set_mode(self, mode: str) -> None:
+        self._mode = mode
+        self._access[:] = _STEP_ACCESS if mode == _STEP else 0
+
+    def _fast_access(self):
+        """For the FMU binary's fast path: the value buffer and the access flags (see
+        _STEP_ACCESS), both indexed by value reference and kept up to date in place."""
+        return self._values, self._access
 
     # ----------------------------------------------------------------- errors and logging
 
@@ -156,8 +184,8 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         if not _VRS_OF_TYPE[kind].issuperset(vrs):
             for vr in vrs:
                 self._check_vr(vr, kind)
-        values = self._values
-        return [values[vr] for vr in vrs]
+        values, as_type = self._values, _PY_TYPE[kind]
+        return [as_type(values[vr]) for vr in vrs]
 
     def _put(self, vrs, new_values, kind: str) -> None:
         for vr, value in zip(vrs, new_values):
@@ -179,7 +207,8 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         return []
 
     def set_real(self, vrs, values):
-        if self._mode == _STEP and _INPUT_VRS.issuperset(vrs):  # the per-step path
+        # the per-step call, for hosts without the binary's fast path (which does this in C)
+        if self._mode == _STEP and _INPUT_VRS.issuperset(vrs):
             stored = self._values
             for vr, value in zip(vrs, values):
                 stored[vr] = float(value)
@@ -199,7 +228,11 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
     # ----------------------------------------------------------------- model
 
     def _parameter_values(self) -> tuple:
-        return tuple(self._values[:_N_PAR])
+        return tuple(self._typed_values()[:_N_PAR])
+
+    def _typed_values(self) -> list:
+        """Every variable's value as its type (float, int, bool), by value reference."""
+        return [as_type(v) for as_type, v in zip(_AS_TYPE, self._values.tolist())]
 
     def _new_model(self, parameter_values: tuple, t0: float):
         try:
@@ -226,7 +259,7 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
             bad = [o.name for o, x in zip(_OUTPUTS, outputs) if not math.isfinite(x)]
             self._fail(f"initialization failed: non-finite initial outputs {', '.join(bad)}")
         self._model, self._model_parameters = model, parameters
-        self._values[_OUT0:] = outputs.tolist()
+        self._outputs[:] = outputs
 
     # ----------------------------------------------------------------- FMI life cycle
 
@@ -236,7 +269,7 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         self._t0 = float(start_time)
 
     def enter_initialization_mode(self):
-        self._mode = _INITIALIZATION
+        self._set_mode(_INITIALIZATION)
         self._unshadow_host_modules()
 
     def _unshadow_host_modules(self) -> None:
@@ -251,7 +284,7 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
 
     def exit_initialization_mode(self):
         self._build_model()
-        self._mode = _STEP
+        self._set_mode(_STEP)
 
     def do_step(self, current_time, step_size):
         model = self._model
@@ -264,17 +297,17 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         if step_size == 0.0:
             return True
         try:  # a failed step leaves the model (and so the outputs) as they were
-            model.advance(current_time + step_size, self._values[_IN0:_OUT0])
+            model.advance(current_time + step_size, self._inputs.tolist())
         except crane.InputError as e:
             self._fail(f"fmi2DoStep from t = {current_time!r} s failed: invalid input: {e}")
         except Exception as e:
             reason = str(e) if isinstance(e, crane.SolverError) else f"{type(e).__name__}: {e}"
             self._fail(f"fmi2DoStep from t = {current_time!r} s failed: {reason}")
-        self._values[_OUT0:] = model.outputs().tolist()
+        model.outputs_into(self._outputs)
         return True
 
     def terminate(self):
-        self._mode = _TERMINATED
+        self._set_mode(_TERMINATED)
 
     # ----------------------------------------------------------------- FMU state
 
@@ -282,7 +315,7 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         return {
             "mode": self._mode,
             "t0": self._t0,
-            "values": list(self._values),
+            "values": self._typed_values(),
             "model_parameters": None if self._model is None else list(self._model_parameters),
             "model": None if self._model is None else self._model.get_state(),
         }
@@ -290,8 +323,11 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
     def _set_fmu_state(self, state):
         if not isinstance(state, dict) or set(state) != {"mode", "t0", "values", "model_parameters", "model"}:
             self._fail("fmi2SetFMUstate: not a state of this FMU")
-        values = list(state["values"])
-        if len(values) != _N_VARS:
+        try:
+            values = np.array(state["values"], dtype=float)
+        except (TypeError, ValueError):
+            values = None
+        if values is None or values.shape != (_N_VARS,):
             self._fail("fmi2SetFMUstate: not a state of this FMU (variables differ)")
         model = None
         if state["model"] is not None:
@@ -304,9 +340,11 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
                 model.set_state(state["model"])
             except (ValueError, RuntimeError) as e:
                 self._fail(f"fmi2SetFMUstate: the model rejected the state: {e}")
-        self._mode, self._t0, self._values = state["mode"], state["t0"], values
+        self._t0 = state["t0"]
+        self._values[:] = values
         self._model = model
         self._model_parameters = None if model is None else tuple(state["model_parameters"])
+        self._set_mode(state["mode"])
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:

@@ -231,6 +231,51 @@ def test_c_host_two_interleaved_instances_are_independent(host, crane_fmu, crane
     assert np.max(np.abs(f1 - f2)) > 1e-6  # the two instances really differ
 
 
+def test_c_host_misuse_in_step_mode_fails_and_changes_nothing(host, crane_dir, baseline, fmpy_baseline, work):
+    """fmi2SetReal/fmi2GetReal calls that the binary's fast path must not serve (a parameter,
+    an output, a variable that is not Real, an unknown value reference after a valid one) go
+    to the slave: fmi2Error with its message naming the variable, and the run then equals
+    fmpy's."""
+    values, csv = baseline
+    proc = run_host(host, crane_dir, work / "home", "--stop", str(STOP), "--step", str(STEP),
+                    "--inputs", str(csv), "--misuse")
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    for what in ("set_parameter", "set_output", "set_wrong_type", "get_unknown", "get_wrong_type"):
+        assert f"MISUSE {what} fmi2Error" in proc.stdout, proc.stdout[:2000]
+    log = proc.stderr
+    assert "fmi2SetReal: ElasticDualTrolleyCrane.FmuError: parameter girder.L is fixed" in log
+    assert "girder.y is an output and cannot be set" in log
+    assert log.count("variable girder.modes (value reference 4) is Integer, not Real") == 2
+    assert "fmi2GetReal: ElasticDualTrolleyCrane.FmuError: no variable has value reference 1000000" in log
+    _, rows = parse_host_output(proc.stdout)
+    assert np.max(np.abs(rows[1][:, 1:] - fmpy_baseline[1])) <= 1e-9
+
+
+def test_glue_checks_the_fast_path_buffers():
+    """glue.fast_access: None for a slave without one; the addresses of a slave's buffers; a
+    TypeError (so fmi2Instantiate fails with a message) for buffers the C side cannot use."""
+    import ctypes
+
+    glue: dict = {}
+    exec((ROOT / "fmu_binary" / "src" / "glue.py").read_text(), glue)
+
+    class Slave:
+        def __init__(self, values, access):
+            self._fast_access = lambda: (values, access)
+
+    assert glue["fast_access"](object()) is None
+    values, access = np.arange(4.0), np.array([1, 3, 0, 1], dtype=np.uint8)
+    va, aa, n, keep = glue["fast_access"](Slave(values, access))
+    assert (va, aa, n) == (values.ctypes.data, access.ctypes.data, 4)
+    assert ctypes.c_double.from_address(va + 8).value == 1.0
+    readonly = np.arange(4.0)
+    readonly.flags.writeable = False
+    for bad in [(values.astype(np.float32), access), (values, access.astype(np.int16)),
+                (values[::2], access[:2]), (values, access[:3]), (readonly, access)]:
+        with pytest.raises(TypeError, match="_fast_access"):
+            glue["fast_access"](Slave(*bad))
+
+
 def test_libcosim_c_library_host_equals_fmpy(crane_fmu, crane_dir, baseline, fmpy_baseline, work):
     """libcosim's C library (from the libcosimpy wheel) driven from C: two instances, the
     engine's worker threads calling the FMU, no Python in the process."""

@@ -574,6 +574,84 @@ def test_misuse_is_an_error(md, unzipped):
     assert_process_still_runs_the_fmu(md, unzipped)
 
 
+def test_fast_path_serves_only_what_the_slave_would(md, unzipped):
+    """In step mode the FMU binary serves fmi2GetReal of Real variables and fmi2SetReal of
+    inputs from the slave's value buffer, without calling Python. A call that is not entirely
+    on that path goes to the slave and fails as it always did, with its message: setting a
+    parameter, an output or a variable of another type, an unknown value reference, also
+    after valid ones in the same call; Integer and Boolean calls never take it."""
+    inst = Instance(md, unzipped, "fast")
+    vr = inst.vr
+    inst.step(0.01, (0.01, 0.0, 0.0))
+    before = inst.outputs()
+    z = float(before[OUTPUT_NAMES.index("cargo.z")])
+    assert inst.fmu.getReal([vr["girder.a"], vr["rope1.EA"], vr["cargo.z"]]) == [0.01, 2800.0, z]
+    inst.fmu.setReal([vr["trolley2.a"], vr["girder.a"]], [0.03, 0.02])
+    assert inst.fmu.getReal([vr["girder.a"], vr["trolley1.a"], vr["trolley2.a"]]) == [0.02, 0.0, 0.03]
+    for vrs, words in [
+        ([vr["girder.a"], vr["rope1.EA"]], "fmi2SetReal: ElasticDualTrolleyCrane.FmuError: parameter rope1.EA is fixed"),
+        ([vr["girder.a"], vr["cargo.z"]], "cargo.z is an output and cannot be set"),
+        ([vr["girder.a"], 10_000], "no variable has value reference 10000"),
+        ([vr["girder.modes"]], "variable girder.modes (value reference 4) is Integer, not Real"),
+    ]:
+        LOG.clear()
+        fmi_error(inst.fmu.setReal, vrs, [0.02] * len(vrs))
+        assert words in logged(FMI2_ERROR)
+    for vrs, words in [
+        ([vr["cargo.z"], 10_000], "fmi2GetReal: ElasticDualTrolleyCrane.FmuError: no variable has value reference 10000"),
+        ([vr["cargo.z"], vr["init.equilibrium"]], "init.equilibrium (value reference 26) is Boolean, not Real"),
+    ]:
+        LOG.clear()
+        fmi_error(inst.fmu.getReal, vrs)
+        assert words in logged(FMI2_ERROR)
+    fmi_error(inst.fmu.setInteger, [vr["girder.a"]], [1])
+    assert "girder.a (value reference 27) is Real, not Integer" in logged(FMI2_ERROR)
+    assert inst.fmu.getInteger([vr["girder.modes"]]) == [3]
+    assert inst.fmu.getBoolean([vr["init.equilibrium"]]) == [True]
+    np.testing.assert_array_equal(inst.outputs(), before)  # the failed calls changed nothing
+    model = CraneModel(Parameters())
+    model.advance(0.01, (0.01, 0.0, 0.0))
+    model.advance(0.02, (0.02, 0.0, 0.03))
+    np.testing.assert_array_equal(inst.step(0.01, (0.02, 0.0, 0.03)), model.outputs())
+    inst.fmu.terminate()  # no fast path after terminate: the slave answers
+    np.testing.assert_array_equal(inst.outputs(), model.outputs())
+    fmi_error(inst.fmu.doStep, currentCommunicationPoint=inst.t, communicationStepSize=0.01)
+    assert "fmi2DoStep called in terminated mode" in logged(FMI2_ERROR)
+    inst.fmu.freeInstance()
+
+
+def test_restored_state_brings_back_its_mode(md, unzipped):
+    """A state saved in initialization mode, restored into an instance in step mode, puts it
+    back into initialization mode (parameters settable, doStep refused, the fast path off);
+    a state saved in step mode brings step mode back."""
+    inst = Instance(md, unzipped, "modes", initialize=False)
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    init_state = inst.fmu.getFMUstate()
+    inst.fmu.exitInitializationMode()
+    inst.step(0.01, (0.02, 0.0, 0.0))
+    step_state, step_outputs = inst.fmu.getFMUstate(), inst.outputs()
+
+    inst.fmu.setFMUstate(init_state)
+    inst.set(**{"cargo.m": 2.0})
+    fmi_error(inst.fmu.doStep, currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    assert "fmi2DoStep called in initialization mode" in logged(FMI2_ERROR)
+    model = CraneModel(parameters({"cargo.m": 2.0}))
+    np.testing.assert_array_equal(inst.outputs(), model.outputs())  # initial unknowns, for cargo.m = 2
+    inst.fmu.exitInitializationMode()
+    inst.t = 0.0
+    model.advance(0.01, (0.02, 0.0, 0.0))
+    np.testing.assert_array_equal(inst.step(0.01, (0.02, 0.0, 0.0)), model.outputs())
+
+    inst.fmu.setFMUstate(step_state)
+    np.testing.assert_array_equal(inst.outputs(), step_outputs)
+    fmi_error(inst.fmu.setReal, [inst.vr["cargo.m"]], [3.0])
+    assert "cargo.m is fixed" in logged(FMI2_ERROR)
+    inst.fmu.freeFMUstate(init_state)
+    inst.fmu.freeFMUstate(step_state)
+    inst.free()
+
+
 LIBCOSIM_ERROR = r"""
 import json, math, sys
 from libcosimpy._internal import get_last_error_message

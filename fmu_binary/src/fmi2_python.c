@@ -18,6 +18,11 @@
  *    fmi2FreeInstance, and other instances are not affected.
  *  - Failure to find or start the interpreter makes fmi2Instantiate return NULL after logging
  *    what was looked for and how to fix it.
+ *  - A fast path for the per-step calls (optional, see fast_access in glue.py): a slave that
+ *    exposes its Real values as one float64 buffer indexed by value reference, with
+ *    per-variable flags for its current mode, has fmi2GetReal/fmi2SetReal served by copying
+ *    doubles (GIL held, no call into Python); any call not entirely on that path goes to the
+ *    slave's get_real/set_real as before, so checks and error messages stay the slave's.
  *
  * Python's stable ABI is used where possible; PyConfig is handled as an opaque buffer.
  * Every entry point that touches Python holds the GIL (PyGILState_Ensure/Release).
@@ -127,6 +132,7 @@ static struct {
     PyObject *(*PyLong_FromLong)(long);
     PyObject *(*PyLong_FromUnsignedLong)(unsigned long);
     long (*PyLong_AsLong)(PyObject *);
+    void *(*PyLong_AsVoidPtr)(PyObject *);
     PyObject *(*PyFloat_FromDouble)(double);
     double (*PyFloat_AsDouble)(PyObject *);
     PyObject *(*PyBool_FromLong)(long);
@@ -154,6 +160,7 @@ static const struct { const char *name; void **slot; int required; } py_symbols[
     PYFN(PyList_New, 1), PYFN(PyList_SetItem, 1), PYFN(PyList_Size, 1), PYFN(PyTuple_New, 1),
     PYFN(PyTuple_SetItem, 1), PYFN(PySequence_Size, 1), PYFN(PySequence_GetItem, 1),
     PYFN(PyLong_FromLong, 1), PYFN(PyLong_FromUnsignedLong, 1), PYFN(PyLong_AsLong, 1),
+    PYFN(PyLong_AsVoidPtr, 1),
     PYFN(PyFloat_FromDouble, 1), PYFN(PyFloat_AsDouble, 1), PYFN(PyBool_FromLong, 1),
     PYFN(PyUnicode_FromString, 1), PYFN(PyUnicode_AsUTF8String, 1),
     PYFN(PyBytes_FromStringAndSize, 1), PYFN(PyBytes_AsString, 1), PYFN(PyBytes_Size, 1),
@@ -638,7 +645,16 @@ typedef struct {
     size_t nstrings;
     double last_successful_time;
     int terminated;
+    /* The slave's fast path (glue.py fast_access), NULL if it has none: fast_values[vr]
+     * is the value of Real variable vr, fast_access[vr] its FAST_* flags, vr < fast_n. */
+    double *fast_values;
+    const unsigned char *fast_access;
+    size_t fast_n;
+    PyObject *fast_keep; /* keeps both buffers alive */
 } Instance;
+
+#define FAST_READ 1
+#define FAST_WRITE 2
 
 typedef struct {
     unsigned magic;
@@ -808,7 +824,54 @@ static void free_categories(Instance *in)
 #define GIL_BEGIN PyGILState_STATE gil_ = py.PyGILState_Ensure()
 #define GIL_END py.PyGILState_Release(gil_)
 
-/* Creates slave and log queue from in->cls; GIL held. */
+static void drop_fast_access(Instance *in)
+{
+    DECREF(in->fast_keep);
+    in->fast_keep = NULL;
+    in->fast_values = NULL;
+    in->fast_access = NULL;
+    in->fast_n = 0;
+}
+
+/* Whether every vr[i] has the flag `bit` in the slave's access flags, i.e. the whole call can
+ * be served from the value buffer. GIL held: the slave changes the flags with its mode. */
+static int fast_path(const Instance *in, const fmi2ValueReference vr[], size_t nvr, unsigned char bit)
+{
+    if (!in->fast_values) return 0;
+    for (size_t i = 0; i < nvr; i++)
+        if (vr[i] >= in->fast_n || !(in->fast_access[vr[i]] & bit)) return 0;
+    return 1;
+}
+
+/* Takes the slave's fast path, if it has one (glue.py fast_access); GIL held. -1 with a
+ * Python exception set if the slave offers a fast path that is not usable. */
+static int take_fast_access(Instance *in)
+{
+    PyObject *fn = py.PyDict_GetItemString(g_glue, "fast_access");
+    PyObject *fa = fn ? py.PyObject_CallFunction(fn, "(O)", in->slave) : NULL;
+    if (!fa) return -1;
+    if (fa == py.None) {
+        DECREF(fa);
+        return 0;
+    }
+    PyObject *v = py.PySequence_GetItem(fa, 0), *a = py.PySequence_GetItem(fa, 1);
+    PyObject *n = py.PySequence_GetItem(fa, 2), *keep = py.PySequence_GetItem(fa, 3);
+    double *values = v ? py.PyLong_AsVoidPtr(v) : NULL;
+    const unsigned char *access = a ? py.PyLong_AsVoidPtr(a) : NULL;
+    long count = n ? py.PyLong_AsLong(n) : -1;
+    DECREF(v); DECREF(a); DECREF(n); DECREF(fa);
+    if (!values || !access || count < 0 || !keep) { /* glue.py returns valid addresses or raises */
+        DECREF(keep);
+        return -1;
+    }
+    in->fast_values = values;
+    in->fast_access = access;
+    in->fast_n = (size_t)count;
+    in->fast_keep = keep;
+    return 0;
+}
+
+/* Creates slave and log queue from in->cls, and takes its fast path; GIL held. */
 static fmi2Status create_slave(Instance *in, const char *where)
 {
     PyObject *fn = py.PyDict_GetItemString(g_glue, "create");
@@ -825,6 +888,8 @@ static fmi2Status create_slave(Instance *in, const char *where)
     DECREF(in->queue);
     in->slave = slave;
     in->queue = queue;
+    drop_fast_access(in);
+    if (take_fast_access(in) != 0) return report_exception(in, where);
     drain_log(in);
     return fmi2OK;
 }
@@ -882,6 +947,7 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
         else
             st = create_slave(in, "fmi2Instantiate (constructing the slave)");
         if (st != fmi2OK) {
+            drop_fast_access(in);
             DECREF(in->slave);
             DECREF(in->queue);
             DECREF(in->cls);
@@ -906,6 +972,7 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
     {
         GIL_BEGIN;
         drain_log(in);
+        drop_fast_access(in);
         DECREF(in->slave);
         DECREF(in->queue);
         DECREF(in->cls);
@@ -997,6 +1064,11 @@ EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], si
     if (!in) return fmi2Error;
     if (nvr == 0) return fmi2OK;
     GIL_BEGIN;
+    if (fast_path(in, vr, nvr, FAST_READ)) {
+        for (size_t i = 0; i < nvr; i++) value[i] = in->fast_values[vr[i]];
+        GIL_END;
+        return fmi2OK;
+    }
     fmi2Status st = fmi2OK;
     PyObject *vrs = vr_list(vr, nvr);
     PyObject *res = vrs ? py.PyObject_CallMethod(in->slave, "get_real", "(O)", vrs) : NULL;
@@ -1143,13 +1215,19 @@ static PyObject *str_to_py(const void *v, size_t i)
     return py.PyUnicode_FromString(s ? s : "");
 }
 
+/* fast: the values are fmi2Real and may take the fast path */
 static fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const void *values,
-                             to_py_fn conv, const char *method, const char *where)
+                             to_py_fn conv, const char *method, const char *where, int fast)
 {
     Instance *in = check(c);
     if (!in) return fmi2Error;
     if (nvr == 0) return fmi2OK;
     GIL_BEGIN;
+    if (fast && fast_path(in, vr, nvr, FAST_WRITE)) {
+        for (size_t i = 0; i < nvr; i++) in->fast_values[vr[i]] = ((const fmi2Real *)values)[i];
+        GIL_END;
+        return fmi2OK;
+    }
     PyObject *vrs = vr_list(vr, nvr);
     PyObject *vals = py.PyList_New((Py_ssize_t)nvr);
     PyObject *res = NULL;
@@ -1169,22 +1247,22 @@ static fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], siz
 
 EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
-    return set_values(c, vr, nvr, value, real_to_py, "set_real", "fmi2SetReal");
+    return set_values(c, vr, nvr, value, real_to_py, "set_real", "fmi2SetReal", 1);
 }
 
 EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
 {
-    return set_values(c, vr, nvr, value, int_to_py, "set_integer", "fmi2SetInteger");
+    return set_values(c, vr, nvr, value, int_to_py, "set_integer", "fmi2SetInteger", 0);
 }
 
 EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
-    return set_values(c, vr, nvr, value, bool_to_py, "set_boolean", "fmi2SetBoolean");
+    return set_values(c, vr, nvr, value, bool_to_py, "set_boolean", "fmi2SetBoolean", 0);
 }
 
 EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
-    return set_values(c, vr, nvr, value, str_to_py, "set_string", "fmi2SetString");
+    return set_values(c, vr, nvr, value, str_to_py, "set_string", "fmi2SetString", 0);
 }
 
 /* ---- stepping ---- */

@@ -68,6 +68,31 @@ def create(cls, instance_name, resources, visible):
     return slave, slave._get_log_queue()
 
 
+def fast_access(slave):
+    """The slave's buffers for the binary's fast path, or None if it has none.
+
+    A slave may define _fast_access() -> (values, access): values a writable C-contiguous
+    float64 buffer, access a writable uint8 buffer of the same length, both indexed by value
+    reference and changed only in place (the binary keeps their addresses). Bit 1 of
+    access[vr] lets fmi2GetReal copy values[vr] without calling the slave, bit 2 lets
+    fmi2SetReal store into values[vr]; the slave sets them for its current mode. Returns
+    (address of values, address of access, length, an object keeping both alive)."""
+    get = getattr(slave, "_fast_access", None)
+    if get is None:
+        return None
+    import ctypes
+
+    values, access = get()
+    v, a = memoryview(values), memoryview(access)
+    if ((v.format, v.ndim, a.format, a.ndim) != ("d", 1, "B", 1) or v.readonly or a.readonly
+            or not (v.c_contiguous and a.c_contiguous) or len(v) != len(a)):
+        raise TypeError("_fast_access() must return a writable float64 buffer and a writable "
+                        "uint8 buffer of the same length")
+    cv = (ctypes.c_double * len(v)).from_buffer(values)
+    ca = (ctypes.c_uint8 * len(a)).from_buffer(access)
+    return ctypes.addressof(cv), ctypes.addressof(ca), len(v), (cv, ca)
+
+
 def drain(queue):
     """Take the slave's queued LogMsg objects as (status, category, message) tuples."""
     out = []

@@ -154,6 +154,11 @@ class CraneModel:
         """All outputs at the current time, in the order of crane.outputs.OUTPUTS, SI units."""
         return self._out.copy()
 
+    def outputs_into(self, out: np.ndarray) -> None:
+        """outputs() written into out (a float64 array of len(OUTPUTS), e.g. a slice of a
+        larger buffer): same order and SI units, without allocating an array per call."""
+        out[...] = self._out  # numpy's quickest copy into a whole array (quicker than out[:])
+
     def _compute_outputs(self) -> None:
         status = native.lib.crane_outputs(self._model_ref, self._state_ref, self._acc,
                                           self._out_ptr)

@@ -15,6 +15,8 @@
  *     --logging            instantiate with loggingOn = fmi2True
  *     --tolerate-errors    when fmi2DoStep does not return fmi2OK: print STEP_STATUS, call
  *                          fmi2Reset (print RESET_STATUS), stop stepping that instance only
+ *     --misuse             after initialization, make wrong fmi2SetReal/fmi2GetReal calls on
+ *                          instance 1 (print "MISUSE <what> <status>" for each), then run
  *
  * Output (stdout): "# name,name,..." then, per instance and communication point,
  * "i,t,v1,v2,..." with every Real output in modelDescription order, %.17g.
@@ -113,6 +115,29 @@ static int set_value(fmi2Component c, const char *assignment)
     return -1;
 }
 
+/* Wrong calls in step mode: set the first Real parameter, the first Real output, the first
+ * variable that is not Real; get an unknown value reference (after a valid one), get a
+ * variable that is not Real. Each must fail and change nothing. */
+static void misuse(fmi2Component c)
+{
+    Var *par = NULL, *out = NULL, *other = NULL;
+    for (int i = 0; i < nvars; i++) {
+        Var *v = &vars[i];
+        int real = strcmp(v->type, "Real") == 0;
+        if (real && !par && strcmp(v->causality, "parameter") == 0) par = v;
+        if (real && !out && strcmp(v->causality, "output") == 0) out = v;
+        if (!real && !other) other = v;
+    }
+    double x[2] = {1.0, 1.0};
+    unsigned unknown[2] = {out ? out->vr : 0, 1000000};
+    if (par) printf("MISUSE set_parameter %s\n", status_name(fmi.SetReal(c, &par->vr, 1, x)));
+    if (out) printf("MISUSE set_output %s\n", status_name(fmi.SetReal(c, &out->vr, 1, x)));
+    if (other) printf("MISUSE set_wrong_type %s\n", status_name(fmi.SetReal(c, &other->vr, 1, x)));
+    printf("MISUSE get_unknown %s\n", status_name(fmi.GetReal(c, unknown, 2, x)));
+    if (other) printf("MISUSE get_wrong_type %s\n", status_name(fmi.GetReal(c, &other->vr, 1, x)));
+    fflush(stdout);
+}
+
 #define LOAD(field, sym)                                                               \
     do {                                                                               \
         *(void **)&fmi.field = dlsym(lib, sym);                                        \
@@ -124,7 +149,7 @@ int main(int argc, char **argv)
     double stop = 10.0, step = 0.01;
     const char *inputs = NULL, *fmu = NULL;
     const char *sets[2][64];
-    int nsets[2] = {0, 0}, ninst = 1, logging = 0, tolerate = 0;
+    int nsets[2] = {0, 0}, ninst = 1, logging = 0, tolerate = 0, wrong_calls = 0;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--stop") && i + 1 < argc) stop = atof(argv[++i]);
         else if (!strcmp(argv[i], "--step") && i + 1 < argc) step = atof(argv[++i]);
@@ -134,6 +159,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--instances") && i + 1 < argc) ninst = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--logging")) logging = 1;
         else if (!strcmp(argv[i], "--tolerate-errors")) tolerate = 1;
+        else if (!strcmp(argv[i], "--misuse")) wrong_calls = 1;
         else if (argv[i][0] != '-' && !fmu) fmu = argv[i];
         else { fprintf(stderr, "bad argument %s\n", argv[i]); return 2; }
     }
@@ -212,6 +238,7 @@ int main(int argc, char **argv)
             return 4;
         }
     }
+    if (wrong_calls) misuse(c[0]);
     double y[4096];
     long nsteps = (long)(stop / step + 0.5);
     int rc = 0, alive[2] = {1, 1};
