@@ -288,14 +288,11 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         model = self._model
-        if self._mode != _STEP:
-            self._fail(f"fmi2DoStep called in {self._mode} mode; call it after fmi2ExitInitializationMode")
-        if not (step_size >= 0.0 and math.isfinite(step_size)):
-            self._fail(f"fmi2DoStep: invalid communication step size {step_size!r} s")
-        if abs(current_time - model.t) > 1e-9 * max(1.0, abs(model.t)):
-            self._fail(f"fmi2DoStep at t = {current_time!r} s, but the FMU is at t = {model.t!r} s")
-        if step_size == 0.0:
-            return True
+        # Per step, one test passes the usual call (step mode, a finite step > 0 from exactly
+        # the model's time); any other goes through _check_step, which says what is wrong.
+        if not (self._mode == _STEP and 0.0 < step_size < math.inf and current_time == model.t):
+            if self._check_step(current_time, step_size):
+                return True
         try:  # a failed step leaves the model (and so the outputs) as they were
             model.advance(current_time + step_size, self._inputs.tolist())
         except crane.InputError as e:
@@ -305,6 +302,17 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
             self._fail(f"fmi2DoStep from t = {current_time!r} s failed: {reason}")
         model.outputs_into(self._outputs)
         return True
+
+    def _check_step(self, current_time, step_size) -> bool:
+        """Raise if fmi2DoStep(current_time, step_size) is wrong now; True for a step of 0."""
+        if self._mode != _STEP:
+            self._fail(f"fmi2DoStep called in {self._mode} mode; call it after fmi2ExitInitializationMode")
+        if not (step_size >= 0.0 and math.isfinite(step_size)):
+            self._fail(f"fmi2DoStep: invalid communication step size {step_size!r} s")
+        t = self._model.t
+        if abs(current_time - t) > 1e-9 * max(1.0, abs(t)):
+            self._fail(f"fmi2DoStep at t = {current_time!r} s, but the FMU is at t = {t!r} s")
+        return step_size == 0.0
 
     def terminate(self):
         self._set_mode(_TERMINATED)

@@ -574,6 +574,27 @@ def test_misuse_is_an_error(md, unzipped):
     assert_process_still_runs_the_fmu(md, unzipped)
 
 
+def test_do_step_takes_zero_and_rounded_steps_and_refuses_bad_ones(md, unzipped):
+    """A step of 0 changes nothing; a start time off the FMU's by rounding (1e-9 relative) is
+    its time; a step that is not finite or negative is an error naming it."""
+    inst = Instance(md, unzipped, "steps")
+    out = inst.step(0.01, (0.01, 0.0, 0.0))
+    inst.fmu.setReal([inst.vr["girder.a"]], [0.5])
+    inst.fmu.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.0)
+    np.testing.assert_array_equal(inst.outputs(), out)
+    for h in (math.nan, math.inf, -0.01):
+        LOG.clear()
+        fmi_error(inst.fmu.doStep, currentCommunicationPoint=0.01, communicationStepSize=h)
+        assert f"fmi2DoStep: invalid communication step size {h!r} s" in logged(FMI2_ERROR)
+    t = 0.01 + 1e-12
+    inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=0.01)
+    model = CraneModel(Parameters())
+    model.advance(0.01, (0.01, 0.0, 0.0))
+    model.advance(t + 0.01, (0.5, 0.0, 0.0))
+    np.testing.assert_array_equal(inst.outputs(), model.outputs())
+    inst.free()
+
+
 def test_fast_path_serves_only_what_the_slave_would(md, unzipped):
     """In step mode the FMU binary serves fmi2GetReal of Real variables and fmi2SetReal of
     inputs from the slave's value buffer, without calling Python. A call that is not entirely

@@ -133,6 +133,7 @@ static struct {
     PyObject *(*PyLong_FromUnsignedLong)(unsigned long);
     long (*PyLong_AsLong)(PyObject *);
     void *(*PyLong_AsVoidPtr)(PyObject *);
+    PyObject *(*PyObject_Vectorcall)(PyObject *, PyObject *const *, size_t, PyObject *); /* 3.9+ */
     PyObject *(*PyFloat_FromDouble)(double);
     double (*PyFloat_AsDouble)(PyObject *);
     PyObject *(*PyBool_FromLong)(long);
@@ -160,7 +161,7 @@ static const struct { const char *name; void **slot; int required; } py_symbols[
     PYFN(PyList_New, 1), PYFN(PyList_SetItem, 1), PYFN(PyList_Size, 1), PYFN(PyTuple_New, 1),
     PYFN(PyTuple_SetItem, 1), PYFN(PySequence_Size, 1), PYFN(PySequence_GetItem, 1),
     PYFN(PyLong_FromLong, 1), PYFN(PyLong_FromUnsignedLong, 1), PYFN(PyLong_AsLong, 1),
-    PYFN(PyLong_AsVoidPtr, 1),
+    PYFN(PyLong_AsVoidPtr, 1), PYFN(PyObject_Vectorcall, 0),
     PYFN(PyFloat_FromDouble, 1), PYFN(PyFloat_AsDouble, 1), PYFN(PyBool_FromLong, 1),
     PYFN(PyUnicode_FromString, 1), PYFN(PyUnicode_AsUTF8String, 1),
     PYFN(PyBytes_FromStringAndSize, 1), PYFN(PyBytes_AsString, 1), PYFN(PyBytes_Size, 1),
@@ -651,6 +652,7 @@ typedef struct {
     const unsigned char *fast_access;
     size_t fast_n;
     PyObject *fast_keep; /* keeps both buffers alive */
+    PyObject *do_step;   /* the slave's bound do_step, looked up at its first call */
 } Instance;
 
 #define FAST_READ 1
@@ -886,8 +888,10 @@ static fmi2Status create_slave(Instance *in, const char *where)
     }
     DECREF(in->slave);
     DECREF(in->queue);
+    DECREF(in->do_step);
     in->slave = slave;
     in->queue = queue;
+    in->do_step = NULL;
     drop_fast_access(in);
     if (take_fast_access(in) != 0) return report_exception(in, where);
     drain_log(in);
@@ -973,6 +977,7 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
         GIL_BEGIN;
         drain_log(in);
         drop_fast_access(in);
+        DECREF(in->do_step);
         DECREF(in->slave);
         DECREF(in->queue);
         DECREF(in->cls);
@@ -1267,6 +1272,19 @@ EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], 
 
 /* ---- stepping ---- */
 
+/* slave.do_step(t, h); GIL held. The method is looked up once and called without building an
+ * argument tuple where Python allows (3.9+): per step, that is most of the binary's own cost. */
+static PyObject *call_do_step(Instance *in, double t, double h)
+{
+    if (!in->do_step && !(in->do_step = py.PyObject_GetAttrString(in->slave, "do_step"))) return NULL;
+    if (!py.PyObject_Vectorcall) return py.PyObject_CallFunction(in->do_step, "(dd)", t, h);
+    PyObject *args[2] = {py.PyFloat_FromDouble(t), py.PyFloat_FromDouble(h)};
+    PyObject *res = args[0] && args[1] ? py.PyObject_Vectorcall(in->do_step, args, 2, NULL) : NULL;
+    DECREF(args[0]);
+    DECREF(args[1]);
+    return res;
+}
+
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                              fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
@@ -1275,8 +1293,7 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint
     if (!in) return fmi2Error;
     GIL_BEGIN;
     fmi2Status st;
-    PyObject *res = py.PyObject_CallMethod(in->slave, "do_step", "(dd)", currentCommunicationPoint,
-                                           communicationStepSize);
+    PyObject *res = call_do_step(in, currentCommunicationPoint, communicationStepSize);
     int truth = res ? py.PyObject_IsTrue(res) : -1;
     DECREF(res);
     if (truth < 0) {
