@@ -666,7 +666,7 @@ int crane_sizes(int *sizes)
 }
 
 /* One communication step: the drives' inputs checked, the state advanced to t_end, the
- * outputs computed. On any failure the state is left as it was. */
+ * outputs computed. On any failure the state and out are left as they were. */
 int crane_step(const crane_model *m, crane_state *s, double t_end, const double *acc,
                double *out)
 {
@@ -686,9 +686,11 @@ int crane_step(const crane_model *m, crane_state *s, double t_end, const double 
         if (lo < 0 || hi > m->L) return k == 1 ? CRANE_TROLLEY1_OFF : CRANE_TROLLEY2_OFF;
     }
     const crane_state before = *s;
+    double tmp[CRANE_NOUT];
     int status = crane_advance(m, s, t_end, acc);
     if (status) return status;
-    status = crane_outputs(m, s, acc, out);
-    if (status) *s = before;
-    return status;
+    status = crane_outputs(m, s, acc, tmp);
+    if (status) { *s = before; return status; }
+    memcpy(out, tmp, sizeof tmp);
+    return CRANE_OK;
 }
