@@ -140,9 +140,9 @@ class CraneModel:
         for name, a in zip(INPUT_NAMES, acc):
             if not math.isfinite(a):
                 return InputError(f"input {name} = {a} is not finite")
-        if status == 9:
+        if status == native.BAD_TIME:
             return InputError(f"end time {t_end} is not a finite time after {t}")
-        k = status - 9
+        k = native.TROLLEY_OFF.index(status) + 1
         x, v, a = self._state.drv[2 * k], self._state.drv[2 * k + 1], acc[k]
         dt = t_end - t
         x_end = x + v * dt + 0.5 * a * dt * dt
@@ -175,9 +175,15 @@ class CraneModel:
         size = ctypes.sizeof(native.State)
         if len(data) != size + 24:
             raise ValueError(f"a saved crane state has {size + 24} bytes, not {len(data)}")
+        old = self._state, self._acc
         self._set(native.State.from_buffer_copy(data[:size]),
                   (ctypes.c_double * 3).from_buffer_copy(data[size:]))
-        self._compute_outputs()
+        try:
+            self._compute_outputs()
+        except SolverError:
+            self._set(*old)
+            self._compute_outputs()
+            raise
 
 
 __all__ = ["CraneModel", "Equations", "SolverError", "InputError", "ParameterError"]

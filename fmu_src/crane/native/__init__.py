@@ -93,7 +93,8 @@ STATUS = {
     10: "trolley 1 would leave the girder",
     11: "trolley 2 would leave the girder",
 }
-INPUT_FAILURES = (8, 9, 10, 11)
+BAD_TIME, TROLLEY_OFF = 9, (10, 11)
+INPUT_FAILURES = (8, BAD_TIME, *TROLLEY_OFF)
 
 
 def _library_name() -> str:
