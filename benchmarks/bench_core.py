@@ -1,4 +1,4 @@
-"""Speed of the model core's direct solve (issue 2). Prints numbers; asserts nothing.
+"""Speed of the model core's direct solve. Prints numbers; asserts nothing.
 
 Runs the 60-s baseline girder-travel case (case 1 middle variant) from equilibrium and
 from the undeformed start, and the stiff validation crane (l = 3.5 m), at 10 ms output

@@ -12,7 +12,7 @@ and the girder-travel trapezoid of spec §8 (0 -> 0.133 m/s over 0-15 s, cruise,
 - step loop:    fmpy's FMU2Slave: setReal(inputs), doStep, getReal(all outputs) every 10 ms
 
 Prints the times, the ratio FMU / direct and the simulated seconds per wall-clock second,
-and checks the floors of issue 3 (FMU at most 1.3 x the direct solve and at least 150 x
+and checks the floors set for it (FMU at most 1.3 x the direct solve and at least 150 x
 faster than real time). Exit status 1 if a floor is missed or the FMU disagrees with the
 direct solve.
 """

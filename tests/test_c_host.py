@@ -1,4 +1,4 @@
-"""The FMU in a host process that has no Python in it (issue 5).
+"""The FMU in a host process that has no Python in it.
 
 A small C host (tests/c_host/fmi2_host.c, compiled here with gcc) loads the FMU through the
 FMI 2.0 C API -- dlopen(RTLD_LOCAL), fmi2Instantiate ... fmi2DoStep ... fmi2FreeInstance --

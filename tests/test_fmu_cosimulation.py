@@ -1,4 +1,4 @@
-"""The FMU ElasticDualTrolleyCrane (issue 3): built by build_fmu.py, driven by fmpy and libcosim.
+"""The FMU ElasticDualTrolleyCrane: built by build_fmu.py, driven by fmpy and libcosim.
 
 The FMU is built once per session by ``build_fmu.build`` (what users run) into a temporary
 folder. Its results are compared with the direct solve of the model core; failures must
