@@ -179,3 +179,17 @@ def test_symmetric_girder_travel_stays_symmetric():
     assert np.max(np.abs(r["rope1.thetaY"])) > 1e-3
     assert np.max(np.abs(r["rope1.thetaY"] - r["rope2.thetaY"])) < 1e-9
     assert np.max(np.abs(r["girder.w1"] - r["girder.w2"])) < 1e-9
+
+
+def test_inextensible_rope_tension_from_force_balance():
+    # M = 0 has no stretch coordinate: its tension comes from the lug's force balance; it
+    # must match a very stiff elastic rope's constitutive tension, statically and in motion
+    rigid = BASE.replace(n_rope=0, X1_0=1.0, X2_0=3.5, theta_y1=0.05, theta_y2=0.05)
+    stiff = rigid.replace(n_rope=1, EA1=2.8e6, EA2=2.8e6)
+    out = CraneModel(rigid.replace(theta_y1=0.0, theta_y2=0.0, X1_0=4.0, X2_0=6.5)).output_dict()
+    assert out["rope1.tension"] == pytest.approx(rigid.mp * rigid.g / 2 + rigid.mu_r * rigid.g * rigid.l1, rel=1e-12)
+    drive = lambda t: (0.0, 0.02, 0.02)
+    a, b = simulate(rigid, 20.0, 0.01, drive), simulate(stiff, 20.0, 0.01, drive)
+    for k in (1, 2):
+        assert np.ptp(a[f"rope{k}.tension"]) > 5e-3           # it does vary with the swing
+        assert np.max(np.abs(a[f"rope{k}.tension"] - b[f"rope{k}.tension"])) < 1e-4 * a[f"rope{k}.tension"][0]

@@ -72,6 +72,7 @@ def _rope(p: Parameters, k: int) -> native.Rope:
         r.EAdphi0[:M] = EA * dphi0[:, 0] / length
     r.tau = 2 * p.zeta_rope / bounce
     r.P0 = F_static + p.mu_r * p.g * length
+    r.mu_r = p.mu_r
     return r
 
 

@@ -45,6 +45,7 @@ class Rope(ctypes.Structure):
         ("tau", ctypes.c_double),
         ("P0", ctypes.c_double),
         ("EAdphi0", ctypes.c_double * MAXM),
+        ("mu_r", ctypes.c_double),
     ]
 
 

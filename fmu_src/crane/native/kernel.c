@@ -35,6 +35,7 @@ typedef struct {
     double tau;                  /* Kelvin-Voigt time constant (s) */
     double P0;                   /* static tension at the trolley (N) */
     double EAdphi0[MAXM];        /* EA phi_j'(0) (N/m) */
+    double mu_r;                 /* mass per length (kg/m) */
 } crane_rope;
 
 typedef struct {
@@ -551,6 +552,36 @@ int crane_advance(const crane_model *m, crane_state *s, double t_end, const doub
 
 #define CRANE_NOUT 28
 
+/* Tension at the trolley of an inextensible rope (M = 0), which no coordinate carries: the
+ * force the cargo exerts on the lug (its equations in the lug positions: sum_l C_rl p_l'' =
+ * F_rope + m_p g/2 e_z - lambda dPhi/dp_r), plus the rope's own weight and axial inertia,
+ * T(0) = T(l) + mu_r int (g e_z - r'') . e ds with r'' . e = c'' . e - s |e'|^2. */
+static double inextensible_tension(const crane_model *m, const crane_kin *k, const double *qdd,
+                                   double lam, int r)
+{
+    const int n = m->n, as = m->M + 1;
+    const crane_rope *rp = &m->rope[r];
+    const double *e = k->P[r][as], *ed = k->V[r][as];
+    double T_lug = 0, cdd_e = 0, ed2 = 0;
+    for (int i = 0; i < 3; i++) {
+        double F = -(i == 2 ? 0.5 * m->mp * m->g : 0);
+        for (int l = 0; l < 2; l++) {
+            double pdd = k->gp[l][i];
+            for (int c = 0; c < n; c++) pdd += k->Jp[l][i][c] * qdd[c];
+            F += m->C[2 * r + l] * pdd;
+        }
+        const double dp = k->p[1][i] - k->p[0][i];
+        F += lam * (r == 1 ? 2 * dp : -2 * dp);   /* dPhi/dp_r */
+        T_lug -= e[i] * F;                          /* the rope pulls the lug towards the trolley */
+        double cdd = k->g[r][0][i];
+        for (int c = 0; c < 2 * m->N; c++) cdd += k->col[r][c].u[i] * qdd[k->col[r][c].gc];
+        cdd_e += cdd * e[i];
+        ed2 += ed[i] * ed[i];
+    }
+    const double l = rp->l;
+    return T_lug + rp->mu_r * (l * (m->g * e[2] - cdd_e) + 0.5 * l * l * ed2);
+}
+
 /* Outputs in the order of crane/outputs.py. acc: the drive accelerations acting now
  * (they enter the constraint force). */
 int crane_outputs(const crane_model *m, const crane_state *s, const double *acc, double *out)
@@ -559,14 +590,16 @@ int crane_outputs(const crane_model *m, const crane_state *s, const double *acc,
     const double *q = s->y, *qd = s->y + n;
     double pos[3] = {s->drv[0], s->drv[2], s->drv[4]};
     double vel[3] = {s->drv[1], s->drv[3], s->drv[5]};
-    double qdd[MAXN], lam;
+    double qdd_buf[MAXN], lam;
+    const double *qdd = qdd_buf;
     crane_kin k;
     int status = CRANE_OK;
     if (s->f_valid != 0 && same_acc(acc, s->acc_end)) {
         lam = s->lam_end;
+        qdd = s->f_end + n;
         kinematics(m, pos, vel, acc, q, qd, &k);
     } else {
-        status = accelerations(m, pos, vel, acc, q, qd, qdd, &lam, &k);
+        status = accelerations(m, pos, vel, acc, q, qd, qdd_buf, &lam, &k);
     }
     out[0] = pos[0]; out[1] = vel[0];
     out[2] = pos[1]; out[3] = vel[1];
@@ -580,6 +613,7 @@ int crane_outputs(const crane_model *m, const crane_state *s, const double *acc,
             stretch += rp->fend[1 + j] * q[off + j];
             tension += rp->EAdphi0[j] * (q[off + j] + rp->tau * qd[off + j]);
         }
+        if (M == 0) tension = status == CRANE_OK ? inextensible_tension(m, &k, qdd, lam, r) : NAN;
         out[10 + r] = stretch;
         out[12 + r] = tension;
     }
