@@ -31,8 +31,9 @@ def best_of(f, repeat=3):
     return min(times)
 
 
-def evaluation_cost(params, n=20000):
-    """Seconds per evaluation of q'' and lambda, net of the ctypes call overhead."""
+def evaluation_cost(params, n=100_000):
+    """Seconds per evaluation of q'' and lambda (kinematics, mass matrix, forces, constraint,
+    Cholesky solve), repeated inside the kernel so that no Python call is counted."""
     eq = Equations(params)
     m = CraneModel(params)
     args = [np.ascontiguousarray(x, dtype=float) for x in
@@ -40,11 +41,7 @@ def evaluation_cost(params, n=20000):
     qdd, lam = np.zeros(eq.n), np.zeros(1)
     ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
     cargs = [ctypes.byref(eq.struct)] + [ptr(a) for a in args] + [ptr(qdd), ptr(lam)]
-    f = native.lib.crane_accelerations
-    sizes = (ctypes.c_int * 4)()
-    full = best_of(lambda: [f(*cargs) for _ in range(n)])
-    null = best_of(lambda: [native.lib.crane_sizes(sizes) for _ in range(n)])
-    return (full - null) / n
+    return best_of(lambda: native.lib.crane_repeat_accelerations(*cargs, n)) / n
 
 
 def main():

@@ -161,8 +161,10 @@ def _load() -> ctypes.CDLL:
     lib.crane_step.argtypes = [P(Model), P(State), ctypes.c_double, dbl, dbl]
     lib.crane_equations.argtypes = [P(Model), dbl, dbl, dbl, dbl, dbl, dbl, dbl, dbl, dbl]
     lib.crane_accelerations.argtypes = [P(Model), dbl, dbl, dbl, dbl, dbl, dbl, dbl]
+    lib.crane_repeat_accelerations.argtypes = [P(Model), dbl, dbl, dbl, dbl, dbl, dbl, dbl,
+                                               ctypes.c_int]
     for f in (lib.crane_advance, lib.crane_step, lib.crane_outputs, lib.crane_equations,
-              lib.crane_accelerations):
+              lib.crane_accelerations, lib.crane_repeat_accelerations):
         f.restype = ctypes.c_int
     return lib
 

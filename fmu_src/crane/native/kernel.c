@@ -690,6 +690,19 @@ int crane_accelerations(const crane_model *m, const double *pos, const double *v
     return accelerations(m, pos, vel, acc, q, qd, qdd, lambda, &k);
 }
 
+/* The same, repeated: lets a benchmark time one evaluation without the cost of a call
+ * from Python in each. */
+int crane_repeat_accelerations(const crane_model *m, const double *pos, const double *vel,
+                               const double *acc, const double *q, const double *qd,
+                               double *qdd, double *lambda, int count)
+{
+    int status = CRANE_OK;
+    crane_kin k;
+    for (int i = 0; i < count && status == CRANE_OK; i++)
+        status = accelerations(m, pos, vel, acc, q, qd, qdd, lambda, &k);
+    return status;
+}
+
 int crane_sizes(int *sizes)
 {
     sizes[0] = (int)sizeof(crane_model);
