@@ -1,27 +1,40 @@
 """Sweep speed and memory: serial in-process against a 2-worker LocalCluster, and the client's
 memory over a 1,000-sample sweep.
 
-    python benchmarks/bench_sweep.py [--runs 24] [--samples 1000] [--fmu PATH]
+    python benchmarks/bench_sweep.py [--runs 24] [--repeat 3] [--samples 1000] [--fmu PATH]
 
-1. ``--runs`` runs of the baseline crane (case 1's middle variant, 60 s), the initial swing
-   varied a little so that every run costs the same: serially in this process
-   (``workers=0``, after one warm-up sweep), then on a LocalCluster of two worker processes
-   started and warmed up beforehand (a 2-run sweep; start-up and warm-up timed separately). Speed-up = serial / cluster wall time; the scheduling
-   overhead per run = (cluster wall time x workers - sum of the runs' own wall times) / runs,
-   against the mean run time.
 0. The industrial crane (scenarios/industrial.toml), each payload, 60 s: the direct solve
    (``crane.simulate``) and the FMU through fmpy (``runner.simulate_run``), x real time by
    the wall clock and per CPU second of this process (on a shared machine the second is the
    steadier number).
+1. ``--runs`` runs of the baseline crane (case 1's middle variant, 60 s), the initial swing
+   varied a little so that every run costs the same, ``--repeat`` times: serially in this
+   process (``workers=0``), then on the sweep's own 2-worker LocalCluster
+   (``crane_scenarios.local_cluster``, started and warmed up once beforehand, both workers
+   having run: start-up timed separately), both writing their rows to an output folder as
+   the command does. Every repetition is printed, with the CPU time other processes took on
+   the machine meanwhile (from the system's CPU counters minus this process tree's: a
+   benchmark on a shared machine means something only where that is near zero) and the
+   load average. Speed-up = serial / cluster wall time. Scheduling overhead per run =
+   (cluster wall time x workers - sum of the runs' own wall times) / runs, against the mean
+   run time: everything that is not a run (connecting, scattering the FMU, the gaps between
+   runs on a worker, the end where one worker has finished and the other not, merging the
+   table); Dask's task stream splits it into the gaps between runs, the start (sweep called
+   -> first run started) and the end (last run finished -> sweep returned).
 2. ``--samples`` Latin hypercube samples of 10-s runs (payload, rope stiffness, rope length)
-   on the same cluster, by the command ``crane-scenarios sweep --scheduler`` in a process of
-   its own (the client alone: with ``--workers`` the LocalCluster's scheduler would share its
-   process), written to Parquet as they finish; its resident memory is sampled every 0.2 s.
+   by the command ``crane-scenarios sweep`` in a process of its own, written to Parquet as
+   they finish: with ``--scheduler`` (the client alone, against the cluster above) and with
+   ``--workers 2`` (its own LocalCluster, whose scheduler and nannies share the client's
+   process). The client's peak resident memory over its whole life (the kernel's VmHWM,
+   read every 0.1 s until it exits) in MiB (2^20 bytes) and MB (10^6 bytes), and its
+   resident memory when the first rows and half of them had been written and at the last
+   reading before it exited; its short-lived children (the Latin hypercube sampler, the
+   figure drawer) separately.
 """
 from __future__ import annotations
 
 import argparse
-import logging
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -33,6 +46,42 @@ import psutil
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE1 = (ROOT / "scenarios" / "case1.toml").as_posix()
+MiB, MB = 2**20, 1e6
+
+
+class OthersCPU:
+    """CPU seconds used on the machine by processes outside this process tree while the
+    block runs (all CPUs' busy time minus this process's and its children's)."""
+
+    @staticmethod
+    def _mine() -> float:
+        total = 0.0
+        me = psutil.Process()
+        for p in (me, *me.children(recursive=True)):
+            try:
+                c = p.cpu_times()
+                total += c.user + c.system + c.children_user + c.children_system
+            except psutil.Error:   # ended meanwhile: its time is lost from both sides
+                pass
+        return total
+
+    @staticmethod
+    def _busy() -> float:
+        c = psutil.cpu_times()
+        return sum(c) - c.idle - getattr(c, "iowait", 0.0)
+
+    def __enter__(self):
+        self.t, self.busy, self.mine = time.monotonic(), self._busy(), self._mine()
+        return self
+
+    def __exit__(self, *exc):
+        self.wall = time.monotonic() - self.t
+        self.cpu = max(0.0, (self._busy() - self.busy) - (self._mine() - self.mine))
+
+    def __str__(self):
+        return (f"others' CPU {self.cpu:.2f} s in {self.wall:.1f} s "
+                f"({100 * self.cpu / (self.wall * psutil.cpu_count()):.0f} % of the machine), "
+                f"load {psutil.getloadavg()[0]:.2f}")
 
 
 def _write(folder: Path, name: str, text: str) -> Path:
@@ -77,20 +126,34 @@ uniform = [2.5, 5.0]
 """)
 
 
-def client_rss(cmd, out: Path, every=0.2):
-    """Run the client command; sample its resident memory (MiB) every `every` s, and the
-    number of rows it has written (part files). Returns [(s, MiB, rows)] and the exit code."""
+def _kib(pid: int, field: str) -> float:
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return float(line.split()[1]) * 1024
+    return 0.0
+
+
+def client_memory(cmd, out: Path, every=0.1):
+    """Run the client command; read its resident memory (VmRSS), its peak (VmHWM) and the
+    rows written so far (part files) every ``every`` s until it exits; the peak of its own
+    children that draw the samples and the figures. Returns ([(s, rss, rows)], peak, children's peak,
+    exit code), memory in bytes."""
     import pyarrow.parquet as pq
 
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     ps, trace, t0 = psutil.Process(proc.pid), [], time.monotonic()
-    seen, rows = set(), 0
+    seen, rows, peak, kids = set(), 0, 0.0, {}
     while proc.poll() is None:
         try:
-            rss = ps.memory_info().rss / 2**20
-        except psutil.NoSuchProcess:
+            rss, peak = _kib(proc.pid, "VmRSS"), max(peak, _kib(proc.pid, "VmHWM"))
+            for c in ps.children():
+                if any("crane_scenarios.sweep_" in a for a in c.cmdline()):   # sampler, figures
+                    kids[c.pid] = max(kids.get(c.pid, 0.0), _kib(c.pid, "VmHWM"))
+        except (OSError, psutil.Error):   # it exited meanwhile
             break
-        for f in sorted((out / "parts").glob("part-*.parquet")) if (out / "parts").is_dir() else []:
+        parts = out / "parts"
+        for f in sorted(parts.glob("part-*.parquet")) if parts.is_dir() else []:
             if f.name not in seen:
                 try:
                     rows += pq.read_metadata(f).num_rows
@@ -99,7 +162,11 @@ def client_rss(cmd, out: Path, every=0.2):
                     pass
         trace.append((time.monotonic() - t0, rss, rows))
         time.sleep(every)
-    return trace, proc.wait()
+    err = proc.stderr.read().decode()
+    rc = proc.wait()
+    if rc != 0:
+        print(err)
+    return trace, peak, max(kids.values(), default=0.0), rc
 
 
 def industrial(fmu) -> None:
@@ -126,75 +193,123 @@ def industrial(fmu) -> None:
               f"{s.duration / fw:.0f}x ({s.duration / fc:.0f}x per CPU second)")
 
 
-def main(argv=None) -> int:
-    from dask.distributed import LocalCluster
+def _task_stream_split(records, t_enter: float, t_return: float):
+    """From Dask's task stream of one sweep: the mean gap (s) between consecutive runs on a
+    worker, the start (sweep called -> first run started) and the end (last run finished ->
+    sweep returned)."""
+    by_worker = {}
+    for r in records:
+        for s in r["startstops"]:
+            if s["action"] == "compute" and r["key"].startswith("crane-run"):
+                by_worker.setdefault(r["worker"], []).append((s["start"], s["stop"]))
+    gaps = [b[0] - a[1] for v in by_worker.values() for a, b in zip(sorted(v), sorted(v)[1:])]
+    first = min(a for v in by_worker.values() for a, _ in v)
+    last = max(b for v in by_worker.values() for _, b in v)
+    return sum(gaps) / max(len(gaps), 1), first - t_enter, t_return - last
 
-    from crane_scenarios import sweep
-    from crane_scenarios.runner import ensure_fmu
+
+def speed(fmu, runs: int, repeat: int, tmp: Path):
+    """Part 1; returns the running cluster (for part 2)."""
+    from dask.distributed import Client, get_task_stream
+
+    from crane_scenarios import local_cluster, sweep
     from crane_scenarios.sweep_metrics import METRICS
+
+    grid = baseline_grid(tmp, runs)
+    sweep(grid, workers=0, fmu=fmu)   # warm-up: imports, FMU unpacked in this process
+    t = time.perf_counter()
+    cluster = local_cluster(2)
+    observer = Client(cluster)   # this process's view of the scheduler's task stream
+    # warm-up as for the serial run: the workers import the package and fmpy at their first run
+    warm = baseline_grid(tmp, 4)
+    while sweep(warm, scheduler=cluster.scheduler_address, fmu=fmu)["worker"].nunique() < 2:
+        pass
+    t_start = time.perf_counter() - t
+    print(f"{runs} baseline runs of 60 s, {repeat} repetitions; the sweep's 2-worker LocalCluster "
+          f"started and warmed up in {t_start:.2f} s")
+    ratios, overheads = [], []
+    for k in range(repeat):
+        out_serial, out_par = tmp / f"serial-{k}", tmp / f"cluster-{k}"
+        with OthersCPU() as quiet_s:
+            t = time.perf_counter()
+            serial = sweep(grid, workers=0, fmu=fmu, out=out_serial, figures=False)
+            t_serial = time.perf_counter() - t
+        with OthersCPU() as quiet_p, get_task_stream(observer) as stream:
+            t_enter = time.time()
+            t = time.perf_counter()
+            par = sweep(grid, scheduler=cluster.scheduler_address, fmu=fmu, out=out_par,
+                        figures=False)
+            t_par = time.perf_counter() - t
+            t_return = time.time()
+        gap, head, tail = _task_stream_split(stream.data, t_enter, t_return)
+        mean_run = par["wall_time"].mean()
+        overhead = (t_par * 2 - par["wall_time"].sum()) / len(par)
+        ratios.append(t_serial / t_par)
+        overheads.append(overhead / mean_run)
+        same = serial[list(METRICS)].equals(par[list(METRICS)])
+        print(f"  #{k + 1} serial {t_serial:5.2f} s ({serial['wall_time'].mean():.3f} s per run, "
+              f"{serial['cpu_time'].mean():.3f} s CPU) [{quiet_s}]")
+        print(f"     cluster {t_par:5.2f} s ({mean_run:.3f} s per run on a worker, "
+              f"{par['cpu_time'].mean():.3f} s CPU) [{quiet_p}]")
+        print(f"     speed-up {t_serial / t_par:.2f}x ({t_serial / (t_par + t_start):.2f}x with the "
+              f"start-up); overhead {overhead * 1e3:.1f} ms per run = {100 * overhead / mean_run:.1f} % "
+              f"of a run (gaps between runs {gap * 1e3:.1f} ms, start {head * 1e3:.0f} ms, "
+              f"end {tail * 1e3:.0f} ms); metrics identical: {same}")
+        shutil.rmtree(out_serial), shutil.rmtree(out_par)
+    print(f"  every repetition: speed-up {', '.join(f'{r:.2f}' for r in ratios)}x; overhead "
+          f"{', '.join(f'{100 * o:.1f}' for o in overheads)} % of a run")
+    observer.close()
+    return cluster
+
+
+def memory(fmu, n: int, tmp: Path, cluster) -> None:
+    """Part 2."""
+    path = samples(tmp, n)
+    for where in (["--scheduler", cluster.scheduler_address], ["--workers", "2"]):
+        out = tmp / f"samples-out-{where[0][2:]}"
+        cmd = [sys.executable, "-m", "crane_scenarios", "sweep", str(path), *where,
+               "--fmu", str(fmu), "--out", str(out), "-q"]
+        with OthersCPU() as quiet:
+            t = time.perf_counter()
+            trace, peak, kids, rc = client_memory(cmd, out)
+            t_s = time.perf_counter() - t
+        df = pd.read_parquet(out / "results.parquet")
+        at = {}
+        for label, cond in (("the first rows", lambda r: r > 0), ("half", lambda r: r >= n // 2)):
+            at[label] = next((m for _, m, r in trace if cond(r)), float("nan"))
+        at["its last reading"] = trace[-1][1]
+        print(f"{n} Latin hypercube samples of 10 s, `crane-scenarios sweep {where[0]}` (exit {rc}): "
+              f"{t_s:.1f} s, {int((df['status'] == 'ok').sum())} ok, "
+              f"{int((df['status'] != 'ok').sum())} failed [{quiet}]")
+        print(f"  client peak RSS over its whole run {peak / MiB:.1f} MiB = {peak / MB:.1f} MB; RSS "
+              + ", ".join(f"{v / MiB:.1f} MiB at {k}" for k, v in at.items())
+              + f"; its sampler/figure child processes peaked at {kids / MiB:.1f} MiB")
+        shutil.rmtree(out)
+
+
+def main(argv=None) -> int:
+    from crane_scenarios.runner import ensure_fmu
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=24)
+    ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--fmu", type=Path, default=None)
+    ap.add_argument("--no-industrial", action="store_true", help="skip part 0")
     args = ap.parse_args(argv)
     fmu = ensure_fmu(args.fmu)
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
-    print(f"load average {' '.join(f'{x:.1f}' for x in psutil.getloadavg())} on "
+    print(f"load average {' '.join(f'{x:.2f}' for x in psutil.getloadavg())} on "
           f"{psutil.cpu_count()} cores")
-    industrial(fmu)
-
-    grid = baseline_grid(tmp, args.runs)
-    sweep(grid, workers=0, fmu=fmu)   # warm-up: imports, FMU unpacked in this process
-    t = time.perf_counter()
-    serial = sweep(grid, workers=0, fmu=fmu)
-    t_serial = time.perf_counter() - t
-
-    t = time.perf_counter()
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           silence_logs=logging.ERROR, dashboard_address=":0")
-    # warm-up as for the serial run: the workers import the package and fmpy at their first task
-    sweep(baseline_grid(tmp, 2), scheduler=cluster.scheduler_address, fmu=fmu)
-    t_start = time.perf_counter() - t
+    if not args.no_industrial:
+        industrial(fmu)
+    cluster = speed(fmu, args.runs, args.repeat, tmp)
     try:
-        t = time.perf_counter()
-        par = sweep(grid, scheduler=cluster.scheduler_address, fmu=fmu)
-        t_par = time.perf_counter() - t
-        busy = par["wall_time"].sum()
-        mean_run = par["wall_time"].mean()
-        overhead = (t_par * 2 - busy) / len(par)
-        print(f"{args.runs} baseline runs of 60 s")
-        print(f"  serial in-process     {t_serial:6.2f} s  ({serial['wall_time'].mean():.3f} s per run, "
-              f"{serial['cpu_time'].mean():.3f} s CPU)")
-        print(f"  2-worker LocalCluster {t_par:6.2f} s  ({mean_run:.3f} s per run on a worker, "
-              f"{par['cpu_time'].mean():.3f} s CPU); cluster start-up and warm-up {t_start:.2f} s")
-        print(f"  speed-up {t_serial / t_par:.2f}x ({t_serial / (t_par + t_start):.2f}x with the "
-              f"start-up); scheduling overhead {overhead * 1e3:.1f} ms per run = "
-              f"{100 * overhead / mean_run:.1f} % of a run")
-        same = serial[list(METRICS)].equals(par[list(METRICS)])
-        print(f"  metrics identical to the serial run: {same}")
-
         if args.samples:
-            # the client alone: the crane-scenarios command against the running cluster
-            path, out = samples(tmp, args.samples), tmp / "samples-out"
-            cmd = [sys.executable, "-m", "crane_scenarios", "sweep", str(path), "--scheduler",
-                   cluster.scheduler_address, "--fmu", str(fmu), "--out", str(out), "-q"]
-            t = time.perf_counter()
-            trace, rc = client_rss(cmd, out)
-            t_s = time.perf_counter() - t
-            df = pd.read_parquet(out / "results.parquet")
-            started = [m for _, m, rows in trace if rows > 0] or [trace[-1][1]]
-            half = [m for _, m, rows in trace if rows >= args.samples // 2] or [trace[-1][1]]
-            print(f"{args.samples} Latin hypercube samples of 10 s through `crane-scenarios sweep "
-                  f"--scheduler` (exit {rc}): {t_s:.1f} s, {int((df['status'] == 'ok').sum())} ok, "
-                  f"{int((df['status'] != 'ok').sum())} failed")
-            running = [m for _, m, rows in trace if 0 < rows < args.samples] or [trace[-1][1]]
-            print(f"  client RSS: {started[0]:.0f} MiB at the first rows written, "
-                  f"{half[0]:.0f} MiB at half, peak {max(running):.0f} MiB while runs were "
-                  f"finishing, peak {max(m for _, m, _ in trace):.0f} MiB overall (the table "
-                  f"merged and the figures drawn at the end)")
+            memory(fmu, args.samples, tmp, cluster)
     finally:
         cluster.close()
+        shutil.rmtree(tmp, ignore_errors=True)
     return 0
 
 

@@ -87,7 +87,7 @@ def _closed_loop(args) -> int:
 
 
 def _sweep(args, parser) -> int:
-    from .sweep import SweepError, sweep
+    from .sweep import SweepError, sweep_table
     from .sweep_file import load_sweep
 
     if args.workers is not None and args.workers < 0:
@@ -96,13 +96,15 @@ def _sweep(args, parser) -> int:
     out = args.out or Path("sweep-results") / sw.name
     say = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     try:
-        df = sweep(sw, out=out, workers=args.workers, scheduler=args.scheduler, fmu=args.fmu,
-                   series=args.series, restart=args.restart, progress=say, bar=not args.quiet)
+        # the table stays pyarrow's: pandas would cost the client ~40 MiB (README, "Parameter sweeps")
+        table = sweep_table(sw, out=out, workers=args.workers, scheduler=args.scheduler,
+                            fmu=args.fmu, series=args.series, restart=args.restart,
+                            progress=say, bar=not args.quiet)
     except SweepError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    failed = int((df["status"] != "ok").sum())
-    print(f"wrote {out}/results.parquet ({len(df)} runs, {failed} failed) and {out}/figures")
+    failed = sum(s != "ok" for s in table["status"].to_pylist())
+    print(f"wrote {out}/results.parquet ({len(table)} runs, {failed} failed) and {out}/figures")
     return 0
 
 

@@ -111,16 +111,21 @@ def _is_number(v) -> bool:
 
 
 class _Ctx:
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, table: str = ""):
         self.path = path
+        self.table_name = table   # the scenario is this table of another file (a sweep's [base])
 
     def error(self, where: str, message: str) -> ScenarioError:
+        if self.table_name:   # [parameters] -> [base.parameters], top level -> [base]
+            where = (f"[{self.table_name}]" if where == "top level" else
+                     re.sub(r"^(\[+)", lambda m: m.group(1) + self.table_name + ".", where))
         return ScenarioError(f"{self.path.name}: {where}: {message}")
 
     def table(self, data: dict, key: str, where: str, required=True) -> dict | None:
         if key not in data:
             if required:
-                raise self.error(where, f"missing table [{key}]" if not where.startswith("[")
+                prefix = f"{self.table_name}." if self.table_name else ""
+                raise self.error(where, f"missing table [{prefix}{key}]" if not where.startswith("[")
                                  else f"missing key {key!r}")
             return None
         v = data[key]
@@ -415,10 +420,17 @@ def read_toml(path: Path, kind: str = "scenario") -> dict:
 def load(path) -> Scenario:
     """Read and validate one scenario file; raise ScenarioError naming the bad key."""
     path = Path(path)
-    ctx = _Ctx(path)
-    data = read_toml(path)
-    ctx.only(data, ("scenario", "parameters", "initial", "vary", "drive", "reference", "figure"),
-             "top level")
+    return parse(path, read_toml(path))
+
+
+def parse(path: Path, data: dict, table: str = "") -> Scenario:
+    """Validate a scenario given as TOML data: a scenario file's (``table`` empty) or a table
+    of another file, e.g. a sweep file's inline base (``table="base"``): there errors name
+    ``[base.parameters]`` etc., figures are not taken and [vary] is optional (without it the
+    scenario has one run, "base", of its parameters)."""
+    ctx = _Ctx(path, table)
+    ctx.only(data, ("scenario", "parameters", "initial", "vary", "drive", "reference")
+             + (() if table else ("figure",)), "top level")
 
     sc = ctx.table(data, "scenario", "top level")
     ctx.only(sc, ("name", "title", "description", "duration", "step"), "[scenario]")
@@ -438,7 +450,10 @@ def load(path) -> Scenario:
 
     base = _parse_parameters(ctx, data)
     base.update(_parse_initial(ctx, data))
-    vname, vunit, vdesc, values, vparams, vlabels = _parse_vary(ctx, data, base)
+    if table and "vary" not in data:
+        vname, vunit, vdesc, values, vparams, vlabels = "", "", "", (), {}, None
+    else:
+        vname, vunit, vdesc, values, vparams, vlabels = _parse_vary(ctx, data, base)
     drive = _parse_drive(ctx, data)
     ref_label, ref_params = _parse_reference(ctx, data)
     figures = _parse_figures(ctx, data, name, ref_label is not None)
@@ -458,6 +473,9 @@ def load(path) -> Scenario:
             rid = f"{rid}_{i + 1}"
         ids.add(rid)
         runs.append(Run(name, rid, label, v, sv))
+    if not values:
+        runs.append(Run(name, "base", "base", None, dict(base)))
+        ids.add("base")
     if ref_label is not None:
         sv = dict(base)
         sv.update(ref_params)

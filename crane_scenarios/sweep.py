@@ -16,6 +16,11 @@ With an output folder the rows go to Parquet as runs finish (small part files, m
 loses at most the last second of rows. Re-running the same sweep into the same folder
 computes only the runs missing or failed there; a changed sweep (its runs, not its comments)
 or another FMU is refused unless ``restart=True``.
+
+The client imports only what it needs while the sweep runs (dask.distributed, pyarrow, fmpy
+for the FMU's GUID): the table is pyarrow's until :func:`sweep` hands it over as a pandas
+DataFrame (:func:`sweep_table` and the command keep it in pyarrow), and the figures are
+drawn in a child process (README, "Parameter sweeps": the client's memory).
 """
 from __future__ import annotations
 
@@ -23,7 +28,10 @@ import hashlib
 import json
 import logging
 import os
+import pickle
 import shutil
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -40,6 +48,19 @@ SERIES = "series"
 FIGURES = "figures"
 FLUSH_SECONDS = 1.0
 FLUSH_ROWS = 200
+PROGRESS_INTERVAL = "0.5s"   # the progress bar's refresh (Dask's default 100 ms)
+# The sweep's LocalCluster (README, "Parameter sweeps", speed): on a machine whose every core
+# runs a worker, whatever else wakes up takes its time from a run. Dask's statistical profiler
+# samples every worker's stack every 10 ms (measured: a run of the baseline crane 10 % more CPU);
+# the event loops' tick (20 ms), the system monitor (500 ms) and the nannies' memory check
+# (100 ms) wake the scheduler, nannies and workers; at these intervals they still serve their
+# purpose (blocked-loop warnings, the dashboard's plots, the memory limit)
+QUIET_CLUSTER = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 class SweepError(RuntimeError):
@@ -92,6 +113,12 @@ def _complete_row(sweep: Sweep, row: dict) -> dict:
     return full
 
 
+def _last_per_run(table):
+    """One row per run (the last one written wins), by run index."""
+    last = {r: k for k, r in enumerate(table["run"].to_pylist())}
+    return table.take([last[r] for r in sorted(last)])
+
+
 def _write_parquet(table, path: Path) -> None:
     import pyarrow.parquet as pq
 
@@ -142,24 +169,24 @@ class _Store:
 
     def read(self):
         """Every row written so far (the merged table, then the parts in order; a run's last
-        row wins), as a DataFrame."""
-        import pandas as pd
+        row wins), as a pyarrow Table."""
+        import pyarrow as pa
         import pyarrow.parquet as pq
 
+        schema = _schema(self.sweep)
         files = ([self.out / RESULTS] if (self.out / RESULTS).is_file() else []) + \
             sorted(self.parts.glob("part-*.parquet"))
-        if not files:
-            return pd.DataFrame(columns=columns(self.sweep))
-        df = pd.concat([pq.read_table(f).to_pandas() for f in files], ignore_index=True)
-        return df.drop_duplicates("run", keep="last").sort_values("run").reset_index(drop=True)
+        tables = [pq.read_table(f).select(schema.names).cast(schema) for f in files]
+        return _last_per_run(pa.concat_tables(tables)) if tables else schema.empty_table()
 
     def add(self, row: dict) -> None:
         series = row.pop("series", None)
         if series is not None:
-            import pandas as pd
+            import pyarrow as pa
 
             (self.out / SERIES).mkdir(exist_ok=True)
-            pd.DataFrame(series).to_parquet(self.out / SERIES / f"run-{row['run']:06d}.parquet")
+            table = pa.table({name: series[name] for name in series.dtype.names})
+            _write_parquet(table, self.out / SERIES / f"run-{row['run']:06d}.parquet")
         self.buffer.append(_complete_row(self.sweep, row))
         if len(self.buffer) >= FLUSH_ROWS or time.monotonic() - self.last_flush >= FLUSH_SECONDS:
             self.flush()
@@ -176,15 +203,13 @@ class _Store:
         self.last_flush = time.monotonic()
 
     def merge(self):
-        """Write results.parquet (one row per run, by run index) and drop the parts."""
-        import pyarrow as pa
-
+        """Write results.parquet (one row per run, by run index), drop the parts and return
+        the table."""
         self.flush()
-        df = self.read()
-        _write_parquet(pa.Table.from_pandas(df, schema=_schema(self.sweep), preserve_index=False),
-                       self.out / RESULTS)
+        table = self.read()
+        _write_parquet(table, self.out / RESULTS)
         shutil.rmtree(self.parts, ignore_errors=True)
-        return df
+        return table
 
 
 class _Memory:
@@ -201,10 +226,9 @@ class _Memory:
         pass
 
     def merge(self):
-        import pandas as pd
+        import pyarrow as pa
 
-        df = pd.DataFrame(self.rows, columns=columns(self.sweep))
-        return df.sort_values("run").reset_index(drop=True)
+        return _last_per_run(pa.Table.from_pylist(self.rows, schema=_schema(self.sweep)))
 
 
 # --------------------------------------------------------------------------- execution
@@ -217,8 +241,20 @@ def _run_serial(job: Job, sweep: Sweep, todo, store, progress) -> None:
             progress(f"run {i} failed: {row['error']}")
 
 
+def local_cluster(workers=None):
+    """The sweep's LocalCluster: ``workers`` worker processes (default one per core) of one
+    thread each, configured by QUIET_CLUSTER (its nannies pass the configuration on to the
+    worker processes)."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    with dask.config.set(QUIET_CLUSTER):
+        return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                            processes=True, silence_logs=logging.ERROR, dashboard_address=":0")
+
+
 def _client(workers, scheduler, progress):
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     if scheduler is not None:
         try:
@@ -226,23 +262,16 @@ def _client(workers, scheduler, progress):
         except Exception as e:
             raise SweepError(f"--scheduler {scheduler}: cannot connect: {e}") from None
         return client, None
-    import dask
-
-    n = workers or os.cpu_count() or 1
-    # Dask's statistical profiler samples every worker's stack every 10 ms: measured here it
-    # costs a run of the baseline crane 10 % more CPU and 13 ms more per task (README,
-    # "Parameter sweeps"); its workers inherit this setting
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               silence_logs=logging.ERROR, dashboard_address=":0")
+    cluster = local_cluster(workers)
     return Client(cluster), cluster
 
 
 def _progress_bar(futures):
     from dask.distributed import progress as dask_progress
 
-    t = threading.Thread(target=dask_progress, args=(futures,),
-                         kwargs={"notebook": False, "multi": False}, daemon=True)
+    t = threading.Thread(target=dask_progress, args=(futures,), daemon=True,
+                         kwargs={"notebook": False, "multi": False,
+                                 "interval": PROGRESS_INTERVAL})
     t.start()
     return t
 
@@ -263,17 +292,15 @@ def _run_dask(job: Job, sweep: Sweep, todo, store, progress, workers, scheduler,
                                  key=f"crane-run-{digest}-{i}", retries=0) for i in todo]
         by_key = {f.key: i for f, i in zip(futures, todo)}
         thread = _progress_bar(futures) if bar else None
-        for future in as_completed(futures):
+        # with_results: the results come with the futures, fetched by the client's event loop
+        # (not one blocking round trip per run from this thread)
+        for future, result in as_completed(futures, with_results=True, raise_errors=False):
             i = by_key[future.key]
             if future.status == "finished":
-                row = future.result()
-            else:  # the worker died under the run (a crash in the FMU) or the task was lost
-                try:
-                    why = repr(future.exception())
-                except Exception as e:   # cancelled: no exception to fetch
-                    why = repr(e)
-                row = {"run": i, "status": "failed", "error": f"the run's worker failed: {why}",
-                       "fmu_guid": job.guid, "worker": ""}
+                row = result
+            else:  # the run's worker died under it (a crash in the FMU) or the task was lost
+                row = {"run": i, "status": "failed", "fmu_guid": job.guid, "worker": "",
+                       "error": f"the run's worker failed: {result!r}"}
             future.release()
             store.add(row)
             if row["status"] != "ok":
@@ -287,18 +314,10 @@ def _run_dask(job: Job, sweep: Sweep, todo, store, progress, workers, scheduler,
             cluster.close()
 
 
-def sweep(sweep_file, out=None, workers=None, scheduler=None, fmu=None, series=False,
-          restart=False, progress=None, bar=False, figures=True):
-    """Run a sweep and return its table (pandas DataFrame, one row per run, by run index).
-
-    sweep_file: a sweep TOML file or a loaded :class:`Sweep`; out: output folder (None: keep
-    the rows in memory, write nothing); workers: LocalCluster size (None: one per core, 0:
-    serially in this process); scheduler: address of a running Dask scheduler (instead of a
-    LocalCluster); fmu: FMU file (default: the project's, built if missing or stale);
-    series: also write each run's time series (needs out); restart: discard the results in
-    out instead of resuming; progress: callable for messages; bar: Dask's progress bar;
-    figures: draw the figures into out/figures.
-    """
+def sweep_table(sweep_file, out=None, workers=None, scheduler=None, fmu=None, series=False,
+                restart=False, progress=None, bar=False, figures=True):
+    """Run a sweep and return its table as a pyarrow Table (one row per run, by run index);
+    the arguments are :func:`sweep`'s. pandas is never imported."""
     from .runner import RunnerError, ensure_fmu
 
     say = progress or (lambda msg: None)
@@ -318,7 +337,7 @@ def sweep(sweep_file, out=None, workers=None, scheduler=None, fmu=None, series=F
         store = _Store(Path(out), sw)
         store.open(job, restart, say)
         have = store.read()
-        done = set(have.loc[have["status"] == "ok", "run"].astype(int))
+        done = {r for r, s in zip(have["run"].to_pylist(), have["status"].to_pylist()) if s == "ok"}
         todo = [i for i in range(len(sw.points)) if i not in done]
         if done:
             say(f"resuming {sw.name}: {len(done)} of {len(sw.points)} runs done, "
@@ -335,14 +354,39 @@ def sweep(sweep_file, out=None, workers=None, scheduler=None, fmu=None, series=F
             _run_dask(job, sw, todo, store, say, workers, scheduler, bar)
     finally:
         store.flush()
-    df = store.merge()
-    failed = int((df["status"] != "ok").sum())
-    say(f"{sw.name}: {len(df) - failed} ok, {failed} failed, {time.perf_counter() - t0:.1f} s")
+    table = store.merge()
+    failed = sum(s != "ok" for s in table["status"].to_pylist())
+    say(f"{sw.name}: {len(table) - failed} ok, {failed} failed, {time.perf_counter() - t0:.1f} s")
     if out is not None and figures:
-        from . import sweep_figures
-
-        sweep_figures.draw(sw, df, Path(out) / FIGURES)
-    return df
+        draw_figures(sw, Path(out))
+    return table
 
 
-__all__ = ["sweep", "SweepError", "METRICS", "load_sweep"]
+def draw_figures(sw: Sweep, out: Path) -> None:
+    """Draw the figures of the sweep whose results are in ``out`` into ``out/figures``, in a
+    child process: matplotlib and pandas would stay in the client's memory for good."""
+    proc = subprocess.run([sys.executable, "-m", "crane_scenarios.sweep_figures",
+                           str(out / RESULTS), str(out / FIGURES)],
+                          input=pickle.dumps(sw), capture_output=True)
+    if proc.returncode != 0:
+        raise SweepError(f"drawing the figures into {out / FIGURES} failed:\n"
+                         f"{proc.stderr.decode(errors='replace')[-3000:]}")
+
+
+def sweep(sweep_file, out=None, workers=None, scheduler=None, fmu=None, series=False,
+          restart=False, progress=None, bar=False, figures=True):
+    """Run a sweep and return its table (pandas DataFrame, one row per run, by run index).
+
+    sweep_file: a sweep TOML file or a loaded :class:`Sweep`; out: output folder (None: keep
+    the rows in memory, write nothing); workers: LocalCluster size (None: one per core, 0:
+    serially in this process); scheduler: address of a running Dask scheduler (instead of a
+    LocalCluster); fmu: FMU file (default: the project's, built if missing or stale);
+    series: also write each run's time series (needs out); restart: discard the results in
+    out instead of resuming; progress: callable for messages; bar: Dask's progress bar;
+    figures: draw the figures into out/figures.
+    """
+    return sweep_table(sweep_file, out, workers, scheduler, fmu, series, restart, progress,
+                       bar, figures).to_pandas()
+
+
+__all__ = ["sweep", "sweep_table", "local_cluster", "SweepError", "METRICS", "load_sweep"]

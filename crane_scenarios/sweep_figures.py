@@ -4,10 +4,16 @@
 line per combination of the other quantities' values), points for samples. A two-quantity
 grid also gets ``heatmaps.png``: each metric over both quantities. Failed runs (NaN
 metrics) leave gaps ("failed" in the heat maps).
+
+``python -m crane_scenarios.sweep_figures RESULTS FOLDER`` (the sweep, pickled, on stdin)
+draws them in a process of its own: the sweep's client calls it so that matplotlib and
+pandas never enter the client's memory.
 """
 from __future__ import annotations
 
 import itertools
+import pickle
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -110,3 +116,15 @@ def draw(sweep, df, folder) -> list[Path]:
         fig.savefig(paths[-1], dpi=90)
         plt.close(fig)
     return paths
+
+
+def main(argv=None) -> int:
+    import pandas as pd
+
+    results, folder = argv if argv is not None else sys.argv[1:]
+    draw(pickle.load(sys.stdin.buffer), pd.read_parquet(results), folder)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,7 +1,9 @@
 """Sweep files (TOML): a base scenario and the runs of a parameter study.
 
-A sweep file names a base scenario (a file of ``scenarios/``, relative to the sweep file),
-the swept quantities and the design: a full grid over their listed values, or N Latin
+A sweep file names a base scenario (a file of ``scenarios/``, relative to the sweep file,
+or the scenario's tables inline under ``[base]``: ``[base.scenario]`` with duration and
+step, ``[base.parameters]``, ``[base.initial]``, ``[base.drive.*]``), the swept quantities
+and the design: a full grid over their listed values, or N Latin
 hypercube samples (seeded) from stated distributions. Each swept quantity writes one or
 more FMU parameters: the value itself, or the value times a factor (the cargo's moment of
 inertia follows its mass, ``cargo.J = m (3 m)^2 / 12``; both ropes take one length)::
@@ -38,7 +40,7 @@ from pathlib import Path
 from crane.parameters import BY_FMI_NAME
 
 from . import sweep_metrics
-from .scenario import Scenario, ScenarioError, load, read_toml
+from .scenario import Scenario, ScenarioError, load, parse, read_toml
 
 DESIGNS = ("grid", "samples")
 DISTRIBUTIONS = {
@@ -206,20 +208,29 @@ def _parse_quantity(path, i: int, q, design: str) -> Quantity:
 
 def latin_hypercube(quantities, n: int, seed: int) -> list[tuple[float, ...]]:
     """n points, one stratum per sample in every dimension (scipy's LatinHypercube, seeded),
-    mapped through each quantity's distribution."""
-    from scipy.stats import norm, qmc
+    mapped through each quantity's distribution; drawn in a child process
+    (``sweep_samples.py``: scipy.stats stays out of the sweep's client)."""
+    from .sweep_samples import latin_hypercube as draw
 
-    u = qmc.LatinHypercube(d=len(quantities), seed=seed).random(n)
-    cols = []
-    for j, q in enumerate(quantities):
-        kind, a, b = q.distribution
-        if kind == "uniform":
-            cols.append(a + (b - a) * u[:, j])
-        elif kind == "loguniform":
-            cols.append(a * (b / a) ** u[:, j])
-        else:
-            cols.append(norm.ppf(u[:, j], loc=a, scale=b))
-    return [tuple(float(c[i]) for c in cols) for i in range(n)]
+    return draw([q.distribution for q in quantities], n, seed)
+
+
+def _base_scenario(path, sw: dict, inline) -> Scenario:
+    """The base scenario: the file [sweep] scenario names (relative to the sweep file), or the
+    sweep file's own [base] table (a scenario file's tables under [base.*])."""
+    base_file = sw.get("scenario")
+    if inline is not None:
+        if base_file is not None:
+            raise _fail(path, "[sweep] scenario", "give the base scenario either as a file "
+                        "([sweep] scenario) or inline ([base]), not both")
+        if not isinstance(inline, dict):
+            raise _fail(path, "base", "must be a table ([base] with [base.scenario], "
+                        f"[base.parameters], [base.initial], [base.drive.*]), got {inline!r}")
+        return parse(path, inline, table="base")
+    if not isinstance(base_file, str):
+        raise _fail(path, "[sweep] scenario", "must name the base scenario file (relative to "
+                    f"this file), or give the scenario inline as [base]; got {base_file!r}")
+    return load((path.parent / base_file).resolve())
 
 
 def _base_values(path, scenario: Scenario, variant) -> dict:
@@ -227,7 +238,8 @@ def _base_values(path, scenario: Scenario, variant) -> dict:
         return dict(scenario.parameters)
     runs = {r.id: r for r in scenario.runs}
     if variant not in runs:
-        raise _fail(path, "[sweep] variant", f"{variant!r} is not a run of {scenario.path.name}; "
+        where = "[base]" if scenario.path == path else scenario.path.name
+        raise _fail(path, "[sweep] variant", f"{variant!r} is not a run of {where}; "
                     f"its runs are: {', '.join(runs)}")
     return dict(runs[variant].start_values)
 
@@ -236,7 +248,7 @@ def load_sweep(path) -> Sweep:
     """Read and check a sweep file; raise ScenarioError naming the file and key at fault."""
     path = Path(path)
     data = read_toml(path, "sweep")
-    _only(path, data, ("sweep", "quantity"), "top level")
+    _only(path, data, ("sweep", "quantity", "base"), "top level")
     sw = data.get("sweep")
     if not isinstance(sw, dict):
         raise _fail(path, "top level", "missing table [sweep]")
@@ -248,11 +260,7 @@ def load_sweep(path) -> Sweep:
     title = sw.get("title", name)
     if not isinstance(title, str):
         raise _fail(path, "[sweep] title", f"must be a string, got {title!r}")
-    base_file = sw.get("scenario")
-    if not isinstance(base_file, str):
-        raise _fail(path, "[sweep] scenario", "must name the base scenario file (relative to "
-                    f"this file), got {base_file!r}")
-    scenario = load((path.parent / base_file).resolve())
+    scenario = _base_scenario(path, sw, data.get("base"))
     base = _base_values(path, scenario, sw.get("variant"))
     run_length = sw.get("duration")
     if run_length is not None:

@@ -232,6 +232,39 @@ def test_resume_after_killing_the_client(tmp_path, crane_fmu):
     assert any("12 of 12 runs done, 0 to compute" in m for m in messages)
 
 
+def test_a_worker_killed_mid_run_is_replaced_and_its_run_rescheduled(tmp_path, crane_fmu):
+    """SIGKILL of a LocalCluster worker process while it runs: its nanny starts a new one,
+    Dask reschedules the lost run, and the sweep finishes with every run and the metrics of
+    an undisturbed sweep."""
+    path = sweep_file(tmp_path, [1.0e4, 3.0e4], [4.0, 8.0, 12.0], duration=60.0)
+    out = tmp_path / "out"
+    client = subprocess.Popen([sys.executable, "-m", "crane_scenarios", "sweep", str(path),
+                               "--workers", "2", "--fmu", str(crane_fmu), "--out", str(out),
+                               "-q"], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 120
+        while _rows_on_disk(out).empty and client.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        first = _rows_on_disk(out)
+        assert len(first) == 1, first   # the first row is written at once
+        # that worker started its next run right after: killed in the middle of it (0.4 s)
+        victim = int(first["worker"].iloc[0].rsplit(":", 1)[1])
+        os.kill(victim, signal.SIGKILL)
+        _, err = client.communicate(timeout=180)
+    finally:
+        if client.poll() is None:
+            client.kill()
+    assert client.returncode == 0, err.decode()
+    table = pd.read_parquet(out / "results.parquet")
+    assert (table["status"] == "ok").all(), table["error"].tolist()
+    # the victim's rows are those it finished before the kill (one, unless the poll above was
+    # late by a whole run); the run it was in the middle of was run by another worker
+    pids = table["worker"].str.rsplit(":", n=1).str[1].astype(int)
+    assert 1 <= (pids == victim).sum() <= 2 and len(set(pids)) >= 2
+    undisturbed = sweep(path, workers=0, fmu=crane_fmu)
+    pd.testing.assert_frame_equal(table[KEYS], undisturbed[KEYS], check_exact=True)
+
+
 def test_changed_sweep_or_fmu_refused_unless_restart(tmp_path, crane_fmu):
     out = tmp_path / "out"
     first = sweep_file(tmp_path, [1.0e4], [4.0], duration=0.5, name="first")
@@ -296,6 +329,68 @@ loguniform = [1.0e7, 1.0e8]
 def test_bad_sweep_files_name_the_key(tmp_path, body, message):
     path = tmp_path / "bad.toml"
     path.write_text(f'[sweep]\nscenario = "{INDUSTRIAL.as_posix()}"\n{body}\n')
+    with pytest.raises(ScenarioError, match=message):
+        load_sweep(path)
+
+
+INLINE_TABLES = """
+[{p}scenario]
+duration = 2.0
+step = 0.01
+[{p}parameters]
+"girder.modes" = 2
+"rope1.l" = 3.0
+"rope2.l" = 3.0
+[{p}initial]
+state = "equilibrium"
+thetaX1 = 0.02
+[{p}drive.girder]
+profile = "trapezoid"
+v_max = 0.2
+t0 = 0.0
+t1 = 0.5
+t2 = 1.0
+t3 = 1.5
+"""
+PAYLOAD_QUANTITY = """
+[[quantity]]
+parameters = ["cargo.m"]
+values = [0.8, 1.2]
+"""
+
+
+def test_inline_base_scenario_equals_the_same_scenario_file(tmp_path, crane_fmu):
+    """A sweep file's [base] tables are the scenario: the same runs (start values, drive,
+    length, fingerprint) and the same metrics as with the same scenario as a file."""
+    scenario = tmp_path / "base.toml"
+    scenario.write_text(INLINE_TABLES.format(p="") + '[vary]\nname = "payload"\n'
+                        'parameters = ["cargo.m"]\nvalues = [1.0]\n')
+    by_file = tmp_path / "by_file.toml"
+    by_file.write_text(f'[sweep]\nscenario = "base.toml"\n{PAYLOAD_QUANTITY}')
+    inline = tmp_path / "inline.toml"
+    inline.write_text(f"[sweep]\n{INLINE_TABLES.format(p='base.')}{PAYLOAD_QUANTITY}")
+    a, b = load_sweep(by_file), load_sweep(inline)
+    assert a.start_values(1) == b.start_values(1)
+    assert b.start_values(1)["init.thetaX1"] == 0.02 and b.start_values(1)["cargo.m"] == 1.2
+    assert (a.duration, a.step, a.drive) == (b.duration, b.step, b.drive) == (2.0, 0.01, a.drive)
+    assert a.digest() == b.digest()
+    ra, rb = sweep(a, workers=0, fmu=crane_fmu), sweep(b, workers=0, fmu=crane_fmu)
+    assert (rb["status"] == "ok").all(), rb["error"].tolist()
+    pd.testing.assert_frame_equal(ra[["run", "cargo.m", *METRICS]], rb[["run", "cargo.m", *METRICS]],
+                                  check_exact=True)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace('"rope1.l"', '"rope3.l"'), r'\[base.parameters\] "rope3.l": unknown parameter'),
+    (lambda t: t.replace("state = ", "state = 'hanging' #"), r"\[base.initial\] state: must be one of"),
+    (lambda t: t.replace("[base.scenario]\nduration = 2.0\nstep = 0.01", ""), r"\[base\]: missing table \[base.scenario\]"),
+    (lambda t: t.replace("v_max = 0.2", "v_max = 0.2\nspeed = 1.0"), r"\[base.drive.girder\]: unknown key 'speed'"),
+    (lambda t: t.replace("[sweep]", '[sweep]\nscenario = "x.toml"'), r"\[sweep\] scenario: .*either as a file .* or inline"),
+    (lambda t: t.replace("[sweep]", '[sweep]\nvariant = "EA_1"'), r"'EA_1' is not a run of \[base\]; its runs are: base"),
+])
+def test_inline_base_errors_name_the_base_table(tmp_path, edit, message):
+    path = tmp_path / "inline.toml"
+    path.write_text(edit(f"[sweep]\n{INLINE_TABLES.format(p='base.')}{PAYLOAD_QUANTITY}"))
     with pytest.raises(ScenarioError, match=message):
         load_sweep(path)
 
