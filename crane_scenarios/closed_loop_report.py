@@ -47,20 +47,24 @@ def figures(sc, folder: Path) -> list[Path]:
 
 
 def bar_chart(sc, measured: dict, folder: Path) -> Path:
+    """Residual swing and late oscillation per variant and mode, log scale."""
     plt = _plt()
     modes = _modes(sc)
-    fig, ax = plt.subplots(figsize=(8, 3.6))
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True)
     width = 0.8 / len(modes)
     x = np.arange(len(sc.variants))
-    for i, (color, mode) in enumerate(zip(COLORS, modes)):
-        values = [measured[v.id, mode]["residual"] for v in sc.variants]
-        ax.bar(x + (i - (len(modes) - 1) / 2) * width, values, width, color=color, label=MODE_LABELS[mode])
-    ax.set_xticks(x, [v.label for v in sc.variants], fontsize=8)
-    ax.set_yscale("log")
-    ax.set_ylabel("residual swing (rad)")
-    ax.set_title(f"{sc.title}: max |θ| over the 20 s after arrival", fontsize=10)
-    ax.legend(fontsize=8)
-    ax.grid(True, axis="y", alpha=0.3)
+    for ax, key, label, title in (
+            (axes[0], "residual", "residual swing (rad)", "max |θ| over the 20 s after arrival"),
+            (axes[1], "oscillation", "late oscillation (rad)", "half the peak-to-peak θ over the last 10 s of those 20")):
+        for i, (color, mode) in enumerate(zip(COLORS, modes)):
+            values = [measured[v.id, mode][key] for v in sc.variants]
+            ax.bar(x + (i - (len(modes) - 1) / 2) * width, values, width, color=color, label=MODE_LABELS[mode])
+        ax.set_yscale("log")
+        ax.set_ylabel(label)
+        ax.set_title(f"{sc.title}: {title}", fontsize=10)
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[1].set_xticks(x, [v.label for v in sc.variants], fontsize=8)
+    axes[0].legend(fontsize=8)
     fig.tight_layout()
     path = folder / f"{sc.name}_residual.png"
     fig.savefig(path, dpi=110)
@@ -74,8 +78,8 @@ def _f(x, spec):
 
 def _table(sc, m) -> list[str]:
     base = sc.variants[0]
-    lines = ["| variant | controller | arrival (s) | × trapezoid's | residual swing (rad) | trapezoid's / it | late swing (rad) | final error (m) | max \\|a\\| (m/s²) | max \\|v\\| (m/s) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| variant | controller | arrival (s) | × trapezoid's | residual swing (rad) | trapezoid's / it | late swing (rad) | late oscillation (rad) | final error (m) | max \\|a\\| (m/s²) | max \\|v\\| (m/s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for v in sc.variants:
         plain = m[v.id, "trapezoid"]
         for mode in _modes(sc):
@@ -83,6 +87,7 @@ def _table(sc, m) -> list[str]:
             lines.append(f"| {v.label} | {MODE_LABELS[mode]} | {_f(r['arrival'], '.2f')} | "
                          f"{_f(r['arrival'] / plain['arrival'], '.2f')} | {_f(r['residual'], '.3g')} | "
                          f"{_f(plain['residual'] / r['residual'], '.1f')} | {_f(r['late'], '.2e')} | "
+                         f"{_f(r['oscillation'], '.2e')} | "
                          f"{_f(r['final_error'], '.1e')} | "
                          f"{_f(r['max_a'], '.4g')} | {_f(r['max_v'], '.4g')} |")
     del base
@@ -99,15 +104,15 @@ def finding(sc, m) -> list[str]:
         for mode in ("zvd", "lqr"):
             b, s = m[base.id, mode], m[v.id, mode]
             parts.append(f"{MODE_LABELS[mode]} {_f(b['residual'], '.3g')} → {_f(s['residual'], '.3g')} rad "
-                         f"({_f(s['residual'] / b['residual'], '.2f')}×; late swing {_f(b['late'], '.2g')} → "
-                         f"{_f(s['late'], '.2g')} rad)")
+                         f"({_f(s['residual'] / b['residual'], '.2f')}×; late oscillation {_f(b['oscillation'], '.2g')} → "
+                         f"{_f(s['oscillation'], '.2g')} rad, {_f(s['oscillation'] / b['oscillation'], '.2g')}×)")
         text = f"- **{v.label}**: residual swing " + "; ".join(parts)
         if sc.elastic_design:
             e, r = m[v.id, ELASTIC], m[v.id, "lqr"]
             text += (f". Designed on the elastic linearization the LQR leaves {_f(e['residual'], '.3g')} rad "
                      f"({_f(e['residual'] / r['residual'], '.2f')}× the rigid design's, "
-                     f"{_f(e['residual'] / m[base.id, 'lqr']['residual'], '.2f')}× the baseline's), late swing "
-                     f"{_f(e['late'], '.2g')} rad ({_f(e['late'] / r['late'], '.2g')}× the rigid design's), and arrives at "
+                     f"{_f(e['residual'] / m[base.id, 'lqr']['residual'], '.2f')}× the baseline's), late oscillation "
+                     f"{_f(e['oscillation'], '.2g')} rad ({_f(e['oscillation'] / r['oscillation'], '.2g')}× the rigid design's), and arrives at "
                      f"{_f(e['arrival'], '.2f')} s (rigid design {_f(r['arrival'], '.2f')} s)")
         lines.append(text + ".")
     return lines
@@ -119,7 +124,9 @@ def write(path: Path, scenarios, measured: dict, fmus, seconds: float) -> Path:
              f"(Jacobi) order; {sum(len(v) for v in measured.values())} runs in {seconds:.1f} s.",
              "Residual swing: max |θ| of both ropes in the move's plane over the 20 s after arrival; "
              "late swing: the same over the last 10 s of those 20 (the oscillation left, without the "
-             "cargo's lean while it is positioned); "
+             "cargo's lean while it is positioned); late oscillation: half the peak-to-peak range of "
+             "each angle over those 10 s (the swing about where the rope hangs: an elastic girder's "
+             "sag leaves the ropes a static angle, which the late swing includes); "
              "arrival: the drive first within 1 cm of the target and staying there. The controller "
              "is designed once on the rigid crane (N = M = 0), except *LQR (elastic design)*, designed "
              "on each variant's own elastic linearization.", ""]

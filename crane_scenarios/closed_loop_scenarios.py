@@ -11,7 +11,10 @@ the variant's own elastic linearization (its N, M, EA, EI). Runs go through the 
 Measured per run (``measure``): arrival (the drive first within 1 cm of the target and
 staying there), residual swing (max |theta| of both ropes in the move's plane over the 20 s
 after arrival), late swing (the same over the last 10 s of those 20: the oscillation left,
-without the cargo's lean while it is positioned), final position error, largest |a| and |v|. Written: one CSV per run, the
+without the cargo's lean while it is positioned), late oscillation (half the peak-to-peak
+range of each angle over those 10 s: the swing about where the rope hangs, without its
+static angle, which an elastic girder's sag makes non-zero), final position error,
+largest |a| and |v|. Written: one CSV per run, the
 figures (swing and position against time per variant, a bar chart of residual swing), and
 ``closed_loop.md`` with the tables and the finding (degradation of each controller on the
 soft variants relative to the baseline; whether the elastic design recovers it).
@@ -152,8 +155,9 @@ def _check_parameters(sc, where):
 # --------------------------------------------------------------------------- measures
 
 def measure(r, move: str, target: float) -> dict:
-    """Arrival (s, or nan if never), residual swing (rad), final error (m), largest |a|
-    (controller outputs) and |v| of the run r (a closed_loop result)."""
+    """Arrival (s, or nan if never), residual swing, late swing and late oscillation (rad),
+    final error (m), largest |a| (controller outputs) and |v| of the run r (a closed_loop
+    result); see the module doc."""
     drive, _, _, angles = MOVES[move]
     far = np.abs(r[drive] - target) > ARRIVAL_TOLERANCE
     i = int(np.nonzero(far)[0][-1]) + 1 if far.any() else 0
@@ -161,13 +165,14 @@ def measure(r, move: str, target: float) -> dict:
            "max_a": float(max(np.max(np.abs(r[f"controller.{n}"])) for n in closed_loop.COMMANDS)),
            "max_v": float(max(np.max(np.abs(r[n])) for n in ("girder.speed", "trolley1.speed", "trolley2.speed")))}
     if i >= len(r) or r["time"][-1] < r["time"][i] + RESIDUAL_WINDOW - 1e-9:
-        return {**out, "arrival": math.nan, "residual": math.nan, "late": math.nan}
+        return {**out, "arrival": math.nan, "residual": math.nan, "late": math.nan, "oscillation": math.nan}
     t = r["time"][i]
     window = (r["time"] >= t) & (r["time"] <= t + RESIDUAL_WINDOW + 1e-9)
     late = window & (r["time"] >= t + RESIDUAL_WINDOW / 2)
     return {**out, "arrival": float(t),
             "residual": float(max(np.max(np.abs(r[a][window])) for a in angles)),
-            "late": float(max(np.max(np.abs(r[a][late])) for a in angles))}
+            "late": float(max(np.max(np.abs(r[a][late])) for a in angles)),
+            "oscillation": float(max(np.ptp(r[a][late]) / 2 for a in angles))}
 
 
 # --------------------------------------------------------------------------- running

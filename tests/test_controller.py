@@ -94,17 +94,11 @@ def test_limits_are_never_exceeded_and_the_move_ends_on_target(runs, move, mode)
 
 
 # measured here: residual swing trapezoid 0.0198 (girder) / 0.0214 rad (trolley); zvd
-# 0.0023 / 0.0024 (the last quarter of the shaped deceleration still acts within the last
-# centimetre: a quasi-static a / 4g); lqr 0.0019 / 0.0014. Arrival: trapezoid 16.6 s, zvd
-# 19.9 s (1.20x), lqr 22.5 / 22.4 s (1.36 / 1.35x).
-ZVD_SHORT = pytest.mark.xfail(strict=True, reason="ZVD: residual swing 8.5-9x smaller than the "
-                              "trapezoid's, not 10x (quasi-static a/4g during the final centimetre)")
-LQR_SLOW = pytest.mark.xfail(strict=True, reason="LQR: arrival 1.35x the trapezoid's, not 1.3x, "
-                             "with these weights (faster tracking leaves more swing)")
-
-
+# 0.00151 / 0.00154 (13.1 / 13.9x smaller), lqr 0.00152 / 0.00152 (13.0 / 14.1x): the cargo's
+# lean when the drive enters the band, which the final approach bounds (approach.swing =
+# 0.0015 rad on the design model). Arrival: trapezoid 16.57 s, zvd and lqr 20.36-20.37 s (1.23x).
 @pytest.mark.parametrize("move", MOVES)
-@pytest.mark.parametrize("mode", [pytest.param("zvd", marks=ZVD_SHORT), "lqr"])
+@pytest.mark.parametrize("mode", ["zvd", "lqr"])
 def test_residual_swing_at_least_ten_times_smaller_than_the_trapezoids(runs, move, mode):
     _, plain, _ = measure(runs[move, "trapezoid"], move)
     _, swing, _ = measure(runs[move, mode], move)
@@ -113,7 +107,7 @@ def test_residual_swing_at_least_ten_times_smaller_than_the_trapezoids(runs, mov
 
 
 @pytest.mark.parametrize("move", MOVES)
-@pytest.mark.parametrize("mode", ["zvd", pytest.param("lqr", marks=LQR_SLOW)])
+@pytest.mark.parametrize("mode", ["zvd", "lqr"])
 def test_arrival_no_later_than_1_3_times_the_trapezoids(runs, move, mode):
     plain, _, _ = measure(runs[move, "trapezoid"], move)
     t, _, _ = measure(runs[move, mode], move)
@@ -151,7 +145,7 @@ def test_shipped_system_structure_is_generated(tmp_path):
 
 
 BAD = [({"limit.aGirder": -0.1}, "limit.aGirder"), ({"design.rope1.l": 0.0}, "design.rope1.l"),
-       ({"mode": 7}, "mode")]
+       ({"mode": 7}, "mode"), ({"approach.band": -0.01}, "approach.band")]
 
 
 @pytest.mark.parametrize("bad,name", BAD)
@@ -310,34 +304,57 @@ def test_rigid_lqr_keeps_the_elastic_crane_stable(variant):
 # --------------------------------------------------------------------------- design pieces
 
 @pytest.mark.parametrize("distance", [6.0, -3.0, 1.0, 0.05, 1e-4])
-def test_trapezoid_is_exact_and_within_the_limits(distance):
-    from crane.control import trapezoid_steps
+@pytest.mark.parametrize("final", [None, (0.03, 1.87)])
+def test_move_is_exact_and_within_the_limits(distance, final):
+    """The plain trapezoid and a move with a gentle final phase (0.03 m/s2 over 1.87 s)."""
+    from crane.control import move_steps
     h, a_max, v_max = 0.01, 0.1, 0.5
-    a = trapezoid_steps(distance, a_max, v_max, h)
+    a = move_steps(distance, a_max, v_max, h, *(final or ()))
     v = h * np.cumsum(a)
     x = np.sum(h * np.concatenate([[0.0], v[:-1]]) + 0.5 * h * h * a)   # zero-order hold
     assert abs(x - distance) < 1e-12 * max(1.0, abs(distance))
     assert abs(v[-1]) < 1e-12
     assert np.max(np.abs(a)) <= a_max and np.max(np.abs(v)) <= v_max * (1 + 1e-12)
+    if final and abs(distance) >= 1.0:      # long enough for the whole final phase
+        tail = a[-int(round(final[1] / h)) + 1:]
+        assert np.allclose(np.abs(tail[:-1]), final[0], rtol=1e-9) and np.max(np.abs(tail)) <= final[0] * (1 + 1e-9)
 
 
 def test_zvd_leaves_no_swing_on_the_rigid_crane_and_the_plain_move_does():
     """The controller (crane.control, no FMU) on the rigid crane (CraneModel), both axes, in
-    the Jacobi timing: after the shaped command ZVD leaves < 1e-5 rad (rounding the shaper's
-    delays to 10 ms steps and the nonlinearity), the plain trapezoid 0.02 rad."""
+    the Jacobi timing: after the shaped command ZVD and LQR leave < 1e-5 rad (rounding the
+    shaper's delays to 10 ms steps and the nonlinearity), the plain trapezoid 0.02 rad; the
+    open-loop moves end on target to 1e-9 m, the LQR's feedback to 1e-8 m after 30 s. From
+    the drive entering the band (approach.band, 1 cm) on, the shaped moves' cargo leans at
+    most (x/g)(1 - cos omega t_f), the lean of the final phase (crane.control.shaped_move:
+    braking at x = 2 band / t_f^2 over the shaper's last delay step t_f = T/2): measured
+    equal to 2e-5 relative."""
     from crane import CraneModel, Parameters
-    from crane.control import Controller, Tuning
+    from crane.control import Controller, Tuning, zvd_shaper
     rigid = Parameters(n_girder=0, n_rope=0)
     late = {}
-    for mode in ("zvd", "trapezoid"):
+    for mode in ("zvd", "lqr", "trapezoid"):
         c = Controller(mode, rigid, STEP, LIMITS, Tuning())
         m = CraneModel(rigid)
-        u, out, swing = (0.0, 0.0, 0.0), m.output_dict(), []
+        u, out, rows = (0.0, 0.0, 0.0), m.output_dict(), []
         for k in range(3000):
             new = c.step(out, {"target.y": 6.0, "target.x": 4.0 + 3.0})
             m.advance((k + 1) * STEP, u)
             u, out = (new["girder.a"], new["trolley1.a"], new["trolley2.a"]), m.output_dict()
-            swing.append(max(abs(out[n]) for n in ("rope1.thetaX", "rope1.thetaY", "rope2.thetaX", "rope2.thetaY")))
-        late[mode] = max(swing[2500:])       # 25-30 s: both commands are over
-        assert abs(out["girder.y"] - 6.0) < 1e-9 and abs(out["trolley1.x"] - 7.0) < 1e-9
-    assert late["zvd"] < 1e-5 and late["trapezoid"] > 0.015, late
+            rows.append([out[n] for n in ("girder.y", "trolley1.x", "rope1.thetaY", "rope2.thetaY",
+                                          "rope1.thetaX", "rope2.thetaX")])
+        r = np.array(rows)
+        late[mode] = np.max(np.abs(r[2500:, 2:]))       # 25-30 s: both commands are over
+        exact = 1e-6 if mode == "lqr" else 1e-9     # the feedback converges (1e-8 m at 30 s)
+        assert abs(out["girder.y"] - 6.0) < exact and abs(out["trolley1.x"] - 7.0) < exact
+        if mode == "trapezoid":
+            continue
+        omega = c.axes[0].model.swing_omega
+        amp, delay = zvd_shaper(omega, 0.0, STEP)
+        t_f = (delay[-1] - delay[-2]) * STEP
+        lean = 2 * Tuning.band / t_f ** 2 / rigid.g * (1 - np.cos(omega * t_f))
+        for position, target, angles in ((0, 6.0, slice(2, 4)), (1, 7.0, slice(4, 6))):
+            inside = np.nonzero(np.abs(r[:, position] - target) > Tuning.band)[0][-1] + 1
+            swing = np.max(np.abs(r[inside:, angles]))
+            assert abs(swing / lean - 1) < 1e-3, (mode, swing, lean)
+    assert late["zvd"] < 1e-5 and late["lqr"] < 1e-5 and late["trapezoid"] > 0.015, late

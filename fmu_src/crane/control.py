@@ -12,14 +12,19 @@ Modes (the FMU's Integer parameter ``mode``):
   at the sample time h on the zero-order-hold discretization with the one-step delay of a
   Jacobi co-simulation master (the controller's output reaches the crane one step after the
   measurement it was computed from: the design state is (x_k, u_k), the new output
-  w = u_{k+1} = -K (x_k, u_k)). Its reference is a trapezoid move to the set-point at a
-  fraction ``lqr.reference`` of the limits, tracked with the reference acceleration as
-  feed-forward and zero swing as the reference swing. A steady-state Kalman filter of the
-  same model estimates the state from the measurements (it also estimates the states the
-  measurements do not determine, e.g. an elastic design's girder modes).
-- ``zvd``: a trapezoid move at the limits convolved with the zero-vibration-derivative
-  shaper of the design model's swing mode (impulses 1/4, 1/2, 1/4 at 0, T/2, T for zero
-  damping); open loop.
+  w = u_{k+1} = -K (x_k, u_k)). It tracks a reference: the zvd mode's shaped move at a
+  fraction ``lqr.reference`` of the limits, as the design model's own response to it (its
+  state, swing included, on the grid of the Jacobi timing), with the reference acceleration
+  as feed-forward: the feedback acts only on what the crane does differently from the
+  design model (two degrees of freedom). A steady-state Kalman filter of the same model
+  estimates the state from the measurements (it also estimates the states the measurements
+  do not determine, e.g. an elastic design's girder modes).
+- ``zvd``: the zero-vibration-derivative shaper of the design model's swing mode (impulses
+  1/4, 1/2, 1/4 at 0, T/2, T for zero damping) applied to a base move at the limits with a
+  gentle final phase: over its last T/2 the base brakes at a deceleration such that the
+  shaped command's last T/2, where the shaper's last impulse acts alone, covers exactly
+  the positioning band ``approach.band`` (``shaped_move``). The cargo then leans
+  least when the drive enters the band; open loop.
 - ``trapezoid``: the plain trapezoid move at the limits, open loop (the reference the other
   two are judged against).
 
@@ -75,15 +80,17 @@ AXES = (
 @dataclass(frozen=True)
 class Tuning:
     """LQR weights of the regulated quantities (per measured unit squared) and of the
-    acceleration (r, per (m/s2)^2), the reference move's fraction of the limits, and the
-    damping ratio the ZVD shaper assumes."""
+    acceleration (r, per (m/s2)^2), the reference move's fraction of the limits, the
+    damping ratio the ZVD shaper assumes, and the positioning band (m) the shaped move's
+    final phase covers (shaped_move)."""
     q_position: float = 10.0
     q_speed: float = 0.0
     q_angle: float = 100.0
     q_rate: float = 0.0
     r: float = 1.0
-    reference: float = 0.9
+    reference: float = 1.0
     zvd_zeta: float = 0.0
+    band: float = 0.01
 
 
 class DesignError(ValueError):
@@ -157,7 +164,7 @@ def axis_model(lin, axis: Axis, reduce: bool = True) -> AxisModel:
     A[n, n + 1] = 1.0
     b = np.concatenate([P @ b_full[mech], [0.0, 1.0]])
     C = np.column_stack([C_mech @ S, lin.C[rows][:, drive] @ D])
-    omega, zeta = _swing_mode(A, b, C[2])
+    omega, zeta = _swing_mode(A[:n, :n], b[:n], C[2, :n])
     return AxisModel(A, b, C, lin.y0[rows], omega, zeta)
 
 
@@ -180,7 +187,9 @@ def _clusters(lam, tol=1e-6):
 def _swing_mode(A, b, c_angle):
     """The oscillatory mode that moves the swing angle most under the axis's input: the
     largest low-frequency gain |c v| |w b| / |lambda|^2 of the angle among the complex
-    eigenvalue pairs (a mode's share of the angle's static response to an acceleration)."""
+    eigenvalue pairs (a mode's share of the angle's static response to an acceleration).
+    A, b, c_angle of the mechanical modes alone: with the drive's double integrator the
+    eigenvectors are (nearly) defective, and their inverse garbage."""
     lam, V = np.linalg.eig(A)
     W = np.linalg.inv(V)
     best, score = None, -1.0
@@ -277,19 +286,62 @@ def zvd_shaper(omega: float, zeta: float, h: float) -> tuple[np.ndarray, np.ndar
     return amplitudes, np.array([0, round(half / h), round(2 * half / h)])
 
 
-def trapezoid_steps(distance: float, a_max: float, v_max: float, h: float) -> np.ndarray:
+def move_steps(distance: float, a_max: float, v_max: float, h: float,
+               a_final: float | None = None, t_final: float = 0.0) -> np.ndarray:
     """Accelerations, one per step of h, of a rest-to-rest move of ``distance`` (m) with
-    |a| <= a_max and |v| <= v_max: accelerate n1 steps, cruise n2, brake n1, the speed
-    lowered a little so that the move ends exactly at the distance on the step grid."""
+    |a| <= a_max and |v| <= v_max: accelerate at a_max, cruise, brake at a_max and, over the
+    last t_final (s), at a_final <= a_max (a gentle final approach; none by default: the
+    trapezoid). Each step's value is the mean over the step of that continuous profile, so
+    the limits hold and the speeds on the grid are the profile's; its peak speed (a short
+    move) or the cruise's length is found by bisection so that the move, under a
+    zero-order hold, ends exactly at the distance."""
     D = abs(distance)
     if D == 0:
         return np.zeros(0)
-    V0 = min(v_max, math.sqrt(D * a_max))          # a triangle if the move is short
-    n1 = max(1, math.ceil(V0 / (a_max * h) - 1e-9))
-    n2 = max(0, math.ceil(D / (V0 * h) - n1 - 1e-9))
-    V = D / (h * (n1 + n2))                        # <= V0: so a <= a_max and v <= v_max
-    a = math.copysign(V / (h * n1), distance)
-    return np.concatenate([np.full(n1, a), np.zeros(n2), np.full(n1, -a)])
+    a_f = a_max if a_final is None else min(a_final, a_max)
+
+    def steps(peak, cruise):
+        v_f = min(peak, a_f * t_final)
+        t = np.cumsum([0.0, peak / a_max, cruise, (peak - v_f) / a_max, v_f / a_f])
+        grid = np.minimum(np.arange(math.ceil(t[-1] / h - 1e-9) + 1) * h, t[-1])
+        a = np.clip(np.diff(np.interp(grid, t, [0.0, peak, peak, v_f, 0.0])) / h, -a_max, a_max)
+        v = h * np.cumsum(a)                    # clipped: round-off never exceeds a_max
+        return a, h * np.sum(v) - 0.5 * h * h * np.sum(a)   # distance under a zero-order hold
+
+    def bisect(f, lo, hi):
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if mid in (lo, hi):
+                break
+            lo, hi = (mid, hi) if f(mid) < D else (lo, mid)
+        return 0.5 * (lo + hi)
+
+    if steps(v_max, 0.0)[1] >= D:           # a short move: no cruise, a lower peak speed
+        peak, cruise = bisect(lambda x: steps(x, 0.0)[1], 0.0, v_max), 0.0
+    else:
+        peak, cruise = v_max, bisect(lambda x: steps(v_max, x)[1], 0.0, D / v_max + 1.0)
+    return math.copysign(1.0, distance) * steps(peak, cruise)[0]
+
+
+def shaped_move(distance: float, a_max: float, v_max: float, h: float, shaper, band: float) -> np.ndarray:
+    """The zvd mode's command (module doc): the shaper (amplitudes, delays in steps of h;
+    zvd_shaper) applied to a base move at a_max, v_max with a gentle final phase. Over the
+    shaped command's last T/2 (the shaper's last delay step) only the last impulse's copy
+    of the base acts; the base's final phase, as long, brakes so that the shaped command
+    brakes there at the constant x = 2 band / (T/2)^2 that covers exactly the positioning
+    band: the drive enters the band as that phase begins. tau before the end the drive is
+    x tau^2/2 from its target and the cargo, a pendulum of frequency omega = pi/(T/2) that
+    leans a/g under a steady acceleration a, leans (x/g)(1 - cos omega tau), ending at rest
+    with the shaped move: 2x/g when the drive enters the band (the least lean there of a
+    constant final deceleration within T/2), nothing at the end."""
+    amp, delay = shaper
+    t_final = (delay[-1] - delay[-2]) * h
+    x = 2 * band / t_final ** 2
+    base = move_steps(distance, a_max, v_max, h, x / amp[-1], t_final)
+    shaped = np.zeros(base.size + delay[-1] if base.size else 0)
+    for a, d in zip(amp, delay):
+        shaped[d:d + base.size] += a * base
+    return shaped
 
 
 # --------------------------------------------------------------------------- controller
@@ -310,14 +362,12 @@ class AxisController:
         self.u = self.u_prev = 0.0  # u_k (in flight) and u_k-1
         self.k = 0
         self.x_hat = None
+        if mode != "trapezoid":
+            self._shaper = zvd_shaper(model.swing_omega, tuning.zvd_zeta, h)
         if mode == "lqr":
             d = self.lqr = lqr_design(model, h, tuning)
-            e = np.zeros(model.C.shape[0])
-            e[1] = 1.0
-            unit_speed = np.linalg.lstsq(model.C, e, rcond=None)[0]  # speed 1, no swing
             Kx, self._Ku = d.K[:-1], float(d.K[-1])
             self._Kx = Kx
-            self._k_position, self._k_speed = float(Kx @ d.target), float(Kx @ unit_speed)
             # current estimator x_k = (I - LC)(Ad x_k-1 + bd u_k-1) + L (y_k - y0), and the
             # feedback Kx x_k, as one product M z with z = (x_k-1, u_k-1, 1, y_k)
             n = len(Kx)
@@ -331,28 +381,25 @@ class AxisController:
     def _start(self, y, target):
         """Plan the move from the measured position to the target (a move from rest)."""
         self.start, self.target = float(y[0]), target
-        distance = target - y[0]
-        if self.mode == "lqr":
-            f = self.tuning.reference
-            plan = trapezoid_steps(distance, f * self.a_max, f * self.v_max, self.h)
+        distance, h = target - y[0], self.h
+        if self.mode == "trapezoid":
+            plan = move_steps(distance, self.a_max, self.v_max, h)
         else:
-            plan = trapezoid_steps(distance, self.a_max, self.v_max, self.h)
-            if self.mode == "zvd" and plan.size:
-                amp, delay = zvd_shaper(self.model.swing_omega, self.tuning.zvd_zeta, self.h)
-                shaped = np.zeros(plan.size + delay[-1])
-                for a, d in zip(amp, delay):
-                    shaped[d:d + plan.size] += a * plan
-                plan = shaped
+            f = self.tuning.reference if self.mode == "lqr" else 1.0
+            plan = shaped_move(distance, f * self.a_max, f * self.v_max, h, self._shaper, self.tuning.band)
         self.plan = plan.tolist()
         if self.mode == "lqr":
-            # reference position offset from the equilibrium of the design and speed at t_k:
-            # the crane has applied plan[0..k-2] by then (one step in flight, module doc)
-            h = self.h
-            applied = np.concatenate([[0.0, 0.0], plan])
-            v = h * np.cumsum(applied)
-            p = np.concatenate([[0.0], np.cumsum(h * v[:-1] + 0.5 * h * h * applied[1:])])
-            offset = self.start - self.model.y0[0]
-            self._feed = (self._k_position * (offset + p) + self._k_speed * v).tolist()
+            # the reference state at t_k, the design model's response to the plan: the crane
+            # has applied plan[j - 1] over [t_j, t_j+1] (one step in flight, module doc); its
+            # feedback term Kx x_ref, and after the plan the state at rest on the target
+            d = self.lqr
+            x = d.target * (self.start - self.model.y0[0])
+            feed = [float(self._Kx @ x)]
+            for a in [0.0, *self.plan]:
+                x = d.Ad @ x + d.bd * a
+                feed.append(float(self._Kx @ x))
+            feed.append(float(self._Kx @ d.target) * (target - self.model.y0[0]))
+            self._feed = feed
         self.k = 0
 
     def step(self, y: np.ndarray, target: float) -> float:
@@ -462,7 +509,7 @@ _UNNUMBERED = (
     Variable(0, "girder.a", "output", "Real", "m/s2", 0.0, "Girder travel acceleration command (connect to the crane's input girder.a)"),
     Variable(0, "trolley1.a", "output", "Real", "m/s2", 0.0, "Trolley 1 acceleration command (connect to the crane's input trolley1.a)"),
     Variable(0, "trolley2.a", "output", "Real", "m/s2", 0.0, "Trolley 2 acceleration command, equal to trolley1.a (connect to the crane's input trolley2.a)"),
-    Variable(0, "mode", "parameter", "Integer", "", 1, "Controller: 1 = lqr (state feedback), 2 = zvd (input-shaped trapezoid), 3 = trapezoid (plain, open loop)", 1, 3),
+    Variable(0, "mode", "parameter", "Integer", "", 1, "Controller: 1 = lqr (state feedback tracking the zvd move), 2 = zvd (ZVD-shaped move, open loop), 3 = trapezoid (plain, open loop)", 1, 3),
     Variable(0, "sampleTime", "parameter", "Real", "s", 0.01, "Sample time the controller is designed for; every communication step must be this long", 1e-6),
     Variable(0, "limit.aGirder", "parameter", "Real", "m/s2", 0.1, "Largest girder acceleration magnitude commanded", 0.0),
     Variable(0, "limit.vGirder", "parameter", "Real", "m/s", 0.5, "Largest girder speed magnitude the commands lead to", 0.0),
@@ -473,9 +520,10 @@ _UNNUMBERED = (
     Variable(0, "lqr.qAngle", "parameter", "Real", "1/rad2", Tuning.q_angle, "LQR weight of each swing angle", 0.0),
     Variable(0, "lqr.qRate", "parameter", "Real", "s2/rad2", Tuning.q_rate, "LQR weight of each swing rate", 0.0),
     Variable(0, "lqr.r", "parameter", "Real", "s4/m2", Tuning.r, "LQR weight of the acceleration command", 1e-12),
-    Variable(0, "lqr.reference", "parameter", "Real", "1", Tuning.reference, "Fraction of the limits the LQR's reference move uses (the rest is left to the feedback)", 1e-3, 1.0),
+    Variable(0, "lqr.reference", "parameter", "Real", "1", Tuning.reference, "Fraction of the limits the LQR's reference move (the zvd move) uses; the rest is left to the feedback", 1e-3, 1.0),
     Variable(0, "zvd.zeta", "parameter", "Real", "1", Tuning.zvd_zeta, "Damping ratio of the swing the ZVD shaper is designed for", 0.0, 0.99),
     *_design_variables(),
+    Variable(0, "approach.band", "parameter", "Real", "m", Tuning.band, "Positioning band of the zvd and lqr moves: their gentle final braking phase (the shaper's last half period) covers it", 1e-9),
 )
 # value references: the position in this table (append new variables at the end, never
 # reorder: the numbers are the FMU's contract); the slave registers them in this order
@@ -498,7 +546,8 @@ def from_parameters(values: dict) -> Controller:
                 raise DesignError(name, x, "finite and > 0")
             limits[name] = x
     tuning = Tuning(values["lqr.qPosition"], values["lqr.qSpeed"], values["lqr.qAngle"],
-                    values["lqr.qRate"], values["lqr.r"], values["lqr.reference"], values["zvd.zeta"])
+                    values["lqr.qRate"], values["lqr.r"], values["lqr.reference"], values["zvd.zeta"],
+                    values["approach.band"])
     for name, x, ok, allowed in (
             ("lqr.qPosition", tuning.q_position, tuning.q_position > 0, "> 0"),
             ("lqr.qSpeed", tuning.q_speed, tuning.q_speed >= 0, ">= 0"),
@@ -506,7 +555,8 @@ def from_parameters(values: dict) -> Controller:
             ("lqr.qRate", tuning.q_rate, tuning.q_rate >= 0, ">= 0"),
             ("lqr.r", tuning.r, tuning.r > 0, "> 0"),
             ("lqr.reference", tuning.reference, 0 < tuning.reference <= 1, "in (0, 1]"),
-            ("zvd.zeta", tuning.zvd_zeta, 0 <= tuning.zvd_zeta < 1, "in [0, 1)")):
+            ("zvd.zeta", tuning.zvd_zeta, 0 <= tuning.zvd_zeta < 1, "in [0, 1)"),
+            ("approach.band", tuning.band, tuning.band > 0, "> 0")):
         if not (ok and math.isfinite(x)):
             raise DesignError(name, x, allowed)
     design = {name[len("design."):]: x for name, x in values.items() if name.startswith("design.")}
