@@ -1,5 +1,6 @@
 """Speed on stiff cranes: the explicit method (DOP853, solver.method = 1) against the
-automatic choice (solver.method = 0), side by side in one process. Prints numbers; asserts
+automatic choice (solver.method = 0), side by side in one process, and the stiff method
+(solver.method = 2) where the automatic choice is the explicit one. Prints numbers; asserts
 nothing.
 
 Six cranes, 60 s simulated at 10-ms communication steps by the direct solve
@@ -67,7 +68,7 @@ def main():
     parser.add_argument("--only", help="run only the cranes whose name contains this")
     args = parser.parse_args()
     print(f"{'crane':34s} {'N,M':>5s} {'|l|max 1/s':>11s} {'auto picks':>10s} "
-          f"{'explicit x rt':>14s} {'auto x rt':>10s} {'speed-up':>9s}")
+          f"{'explicit x rt':>14s} {'auto x rt':>10s} {'speed-up':>9s} {'stiff x rt':>11s}")
     for name, (p, drive) in CRANES.items():
         if args.only and args.only not in name:
             continue
@@ -76,12 +77,18 @@ def main():
         solver = model.equations.solver()
         method, omega = solver["method"], solver["omega_max"]
         rt_exp, rt_auto = t_exp / wall_exp, t_auto / wall_auto
+        stiff = "(auto)"
+        if method == "explicit":
+            t_stiff, wall_stiff, _ = run(p.replace(solver_method=2), drive, args.budget)
+            stiff = f"{t_stiff / wall_stiff:.3g}"
         partial = "" if t_exp >= T_END - 1e-9 else f" ({t_exp:.3g} s)"
         print(f"{name:34s} {p.n_girder:>2d},{p.n_rope:<2d} {omega:11.4g} "
-              f"{method:>10s} {rt_exp:10.3g}{partial:4s} {rt_auto:10.3g} {rt_auto / rt_exp:9.3g}")
+              f"{method:>10s} {rt_exp:10.3g}{partial:4s} {rt_auto:10.3g} {rt_auto / rt_exp:9.3g} "
+              f"{stiff:>11s}")
     print("|l|max: the highest eigenvalue the core estimates; x rt: simulated seconds per wall "
           "second (60 s at 10-ms steps, direct solve); (t s): the explicit run was stopped after "
-          "--budget seconds of wall time at t")
+          "--budget seconds of wall time at t; stiff: solver.method = 2, where the automatic "
+          "choice is the explicit method")
 
 
 if __name__ == "__main__":

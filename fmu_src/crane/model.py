@@ -156,9 +156,13 @@ class CraneModel:
 
     @property
     def stats(self) -> dict:
-        s = np.zeros(4)
+        """The integrator's counters since initialization: right-hand-side evaluations,
+        accepted and rejected steps, the next step size (s); for the stiff method also its
+        Jacobians, LU decompositions and linear solves."""
+        s = np.zeros(7)
         native.lib.crane_stats(self._state, _ptr(s))
-        return {"nfev": int(s[0]), "nstep": int(s[1]), "nreject": int(s[2]), "h": s[3]}
+        names = ("nfev", "nstep", "nreject", "h", "njac", "ndec", "nsol")
+        return {k: (v if k == "h" else int(v)) for k, v in zip(names, s)}
 
     def advance(self, t_end: float, acc=(0.0, 0.0, 0.0)) -> None:
         """Integrate to t_end (s) with drive accelerations (girder, trolley 1, trolley 2),

@@ -157,13 +157,17 @@ void crane_make_state(const crane_model *m, double t, const double *q, const dou
     radau5_reset(&s->r5);
 }
 
-/* the integrator's counters: evaluations, accepted and rejected steps, next step size */
+/* the integrator's counters: evaluations, accepted and rejected steps, next step size;
+ * the stiff method's Jacobians, LU decompositions and linear solves (0 under DOP853) */
 void crane_stats(const crane_state *s, double *stats)
 {
     stats[0] = s->nfev;
     stats[1] = s->nstep;
     stats[2] = s->nreject;
     stats[3] = s->h;
+    stats[4] = s->r5.njac;
+    stats[5] = s->r5.ndec;
+    stats[6] = s->r5.nsol;
 }
 
 /* Mass matrix, generalized force (at rest if qd = 0), constraint gradient and value at

@@ -83,7 +83,7 @@ int crane_free_equilibrium(const crane_model *m, double *q, double *lambda, cran
  * undeformed state, and the coordinate its mode moves most (-1: unknown) */
 void crane_solver_info(const crane_model *m, double *info);
 /* evaluations, accepted steps, rejected steps, next step size (s) */
-void crane_stats(const crane_state *s, double *stats);
+void crane_stats(const crane_state *s, double *stats);   /* 7 numbers (crane.c) */
 /* mass matrix (n x n), generalized force, constraint gradient and value at a state */
 int crane_equations(const crane_model *m, const double *pos, const double *vel,
                     const double *acc, const double *q, const double *qd, double *Mm,

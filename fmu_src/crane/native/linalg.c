@@ -1,5 +1,6 @@
 /* Dense linear algebra of the core: Cholesky for the mass matrix, LU with partial pivoting
- * for the Newton steps of the static solve. Row-major n x n matrices. */
+ * for the Newton steps of the static solve, symmetric eigenvalues for the stiff method's
+ * error weight. Row-major n x n matrices. */
 #include <math.h>
 #include <string.h>
 
@@ -76,4 +77,50 @@ int crane_lu_solve(double *A, int n, double *b)
     for (int i = 0; i < n; i++)
         if (!isfinite(b[i])) return -1;
     return 0;
+}
+
+/* Eigen-decomposition of the symmetric n x n matrix A by cyclic Jacobi rotations: A is
+ * overwritten (its diagonal becomes the eigenvalues, in w), the columns of V are the
+ * orthonormal eigenvectors. Slow (a few n^3 per sweep) but unconditionally convergent and
+ * accurate for eigenvalues spread over many decades. Returns -1 if it does not converge. */
+int crane_symmetric_eigen(double *A, int n, double *V, double *w)
+{
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) V[i * n + j] = i == j;
+    for (int sweep = 0; sweep < 60; sweep++) {
+        double off = 0, diag = 0;
+        for (int i = 0; i < n; i++) {
+            diag += A[i * n + i] * A[i * n + i];
+            for (int j = i + 1; j < n; j++) off += A[i * n + j] * A[i * n + j];
+        }
+        if (!isfinite(off + diag)) return -1;
+        if (off <= 1e-30 * diag || off == 0) {
+            for (int i = 0; i < n; i++) w[i] = A[i * n + i];
+            return 0;
+        }
+        for (int p = 0; p < n; p++)
+            for (int q = p + 1; q < n; q++) {
+                const double apq = A[p * n + q];
+                if (apq == 0) continue;
+                const double theta = (A[q * n + q] - A[p * n + p]) / (2 * apq);
+                const double t = (theta >= 0 ? 1 : -1) / (fabs(theta) + sqrt(theta * theta + 1));
+                const double c = 1 / sqrt(t * t + 1), s = t * c;
+                for (int k = 0; k < n; k++) {     /* A <- A G (columns p, q) */
+                    const double akp = A[k * n + p], akq = A[k * n + q];
+                    A[k * n + p] = c * akp - s * akq;
+                    A[k * n + q] = s * akp + c * akq;
+                }
+                for (int k = 0; k < n; k++) {     /* A <- G^T A (rows p, q) */
+                    const double apk = A[p * n + k], aqk = A[q * n + k];
+                    A[p * n + k] = c * apk - s * aqk;
+                    A[q * n + k] = s * apk + c * aqk;
+                }
+                for (int k = 0; k < n; k++) {     /* V <- V G */
+                    const double vkp = V[k * n + p], vkq = V[k * n + q];
+                    V[k * n + p] = c * vkp - s * vkq;
+                    V[k * n + q] = s * vkp + c * vkq;
+                }
+            }
+    }
+    return -1;
 }

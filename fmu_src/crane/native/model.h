@@ -58,11 +58,15 @@ struct crane_model {
     int method;                  /* CRANE_EXPLICIT or CRANE_STIFF (solver.method, or chosen) */
     int top_coordinate;          /* the coordinate the highest mode moves most, or -1 */
     double omega_max;            /* highest eigenfrequency (rad/s) at the undeformed state */
-    double omega_q[MAXN];        /* each coordinate's own frequency (rad/s, >= 1): velocity scale */
+    /* the stiff method's velocity error weight (README, "Stiff cranes"): velocities are
+     * measured as W q', W = Phi diag(1 / max(1, omega_k)) Phi^T M from the modes (Phi,
+     * omega) of the crane at its undeformed state, so each mode's velocity error counts
+     * as a displacement error of the size it causes. n x n, row-major. */
+    double vweight[MAXN * MAXN];
 };
 
 enum { CRANE_EXPLICIT = 1, CRANE_STIFF = 2 };   /* solver.method (0: chosen by the core) */
-#define RADAU5_THET 0.1          /* Jacobian reuse (radau5.h): refreshed below this contraction */
+#define RADAU5_THET 0.01         /* Jacobian reuse (radau5.h): refreshed below this contraction */
 
 struct crane_state {
     double t;
@@ -128,6 +132,7 @@ int crane_same_acc(const double *a, const double *b);
 int crane_cholesky(double *A, int n, double *dinv);
 void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, double *y);
 int crane_lu_solve(double *A, int n, double *b);
+int crane_symmetric_eigen(double *A, int n, double *V, double *w);
 
 /* dop853.c */
 int crane_dop853_advance(const crane_model *m, crane_state *s, double t_end, const double *acc);

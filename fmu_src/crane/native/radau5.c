@@ -275,6 +275,32 @@ static int finite_all(const double *x, int n)
     return 1;
 }
 
+/* x as the norms measure it: its last n - m1 components through p->weight */
+static void measured(const radau5_problem *p, const double *x, double *out)
+{
+    const int n = p->n, m1 = p->m1, nr = n - m1;
+    if (!p->weight) {
+        memcpy(out, x, (size_t)n * sizeof(double));
+        return;
+    }
+    memcpy(out, x, (size_t)m1 * sizeof(double));
+    for (int r = 0; r < nr; r++) {
+        const double *row = p->weight + r * nr;
+        double sum = 0;
+        for (int c = 0; c < nr; c++) sum += row[c] * x[m1 + c];
+        out[m1 + r] = sum;
+    }
+}
+
+/* RMS of x / scal, x measured */
+static double scaled_rms(const radau5_problem *p, const double *x, const double *scal)
+{
+    double xm[RADAU5_NMAX], sum = 0;
+    measured(p, x, xm);
+    for (int i = 0; i < p->n; i++) sum += (xm[i] / scal[i]) * (xm[i] / scal[i]);
+    return sqrt(sum / p->n);
+}
+
 /* Simplified Newton for the stage increments Z at (t, y), step h. Returns 1 converged,
  * 0 diverged or too slow (*hfac: the factor to retry with), and sets *theta (contraction)
  * and *nit (iterations). */
@@ -310,12 +336,9 @@ static int newton(const radau5_problem *p, radau5_state *s, const iteration *it,
         solve_complex(p, s, it, dcr, dci);
         s->nsol++;
         newt++;
-        double dyno = 0;
-        for (int i = 0; i < n; i++) {
-            const double a = dr[i] / scal[i], b = dcr[i] / scal[i], c = dci[i] / scal[i];
-            dyno += a * a + b * b + c * c;
-        }
-        dyno = sqrt(dyno / (3 * n));
+        const double ar = scaled_rms(p, dr, scal), acr = scaled_rms(p, dcr, scal),
+                     aci = scaled_rms(p, dci, scal);
+        const double dyno = sqrt((ar * ar + acr * acr + aci * aci) / 3);
         if (!isfinite(dyno)) return 0;
         if (newt > 1 && newt < NIT) {
             const double thq = dyno / dynold;
@@ -355,9 +378,7 @@ static double error_norm(const radau5_problem *p, radau5_state *s, const iterati
         e[i] = s->f0[i] + ze[i];
     }
     solve_real(p, s, it, e);
-    double err = 0;
-    for (int i = 0; i < n; i++) err += (e[i] / scal[i]) * (e[i] / scal[i]);
-    err = fmax(sqrt(err / n), 1e-10);
+    double err = fmax(scaled_rms(p, e, scal), 1e-10);
     if (err >= 1 && again) {
         double yt[RADAU5_NMAX], ft[RADAU5_NMAX];
         for (int i = 0; i < n; i++) yt[i] = y[i] + e[i];
@@ -365,9 +386,7 @@ static double error_norm(const radau5_problem *p, radau5_state *s, const iterati
         if (p->f(p->ctx, t, yt, ft) == 0 && finite_all(ft, n)) {
             for (int i = 0; i < n; i++) e[i] = ft[i] + ze[i];
             solve_real(p, s, it, e);
-            err = 0;
-            for (int i = 0; i < n; i++) err += (e[i] / scal[i]) * (e[i] / scal[i]);
-            err = fmax(sqrt(err / n), 1e-10);
+            err = fmax(scaled_rms(p, e, scal), 1e-10);
         }
     }
     return isfinite(err) ? err : INFINITY;
@@ -430,7 +449,8 @@ int radau5_integrate(const radau5_problem *p, radau5_state *s, double *t_io, dou
             }
         }
         double scal[RADAU5_NMAX], Z[3][RADAU5_NMAX];
-        for (int i = 0; i < n; i++) scal[i] = (p->atol_v ? p->atol_v[i] : p->atol) + p->rtol * fabs(y[i]);
+        measured(p, y, scal);
+        for (int i = 0; i < n; i++) scal[i] = p->atol + p->rtol * fabs(scal[i]);
         if (s->cont_valid) {   /* extrapolate the last step's collocation polynomial */
             for (int k = 0; k < 3; k++) {
                 const double x = 1 + RC[k] * hs / s->h_old;

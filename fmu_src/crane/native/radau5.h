@@ -9,6 +9,10 @@
  * second-order structure (y = [q, v], q' = v: option m1 = n/2) is solved with linear systems
  * of size n/2 (Hairer's M1 = M2 option).
  *
+ * Tolerances: the error estimate is held to atol + rtol |y_i| as given (radau5.f converts
+ * rtol to 0.1 rtol^(2/3) first; this code does not, so for rtol = 1e-7 its error estimate
+ * is 22 times stricter than radau5.f's).
+ *
  * Each call integrates from t to exactly t_end: no step crosses t_end, so an input that
  * jumps there is never integrated across. A call takes at most max_steps steps (accepted
  * and rejected); then it fails with RADAU5_TOO_MANY_STEPS.
@@ -45,7 +49,10 @@ typedef struct {
     int n;              /* dimension of y, 1..RADAU5_NMAX */
     int m1;             /* 0, or n/2 for second-order structure: f_i(t, y) = y[m1 + i], i < m1 */
     double rtol, atol;  /* local error tolerance per component: atol + rtol |y_i| (RMS norm) */
-    const double *atol_v;   /* or NULL; else per-component absolute tolerances (atol unused) */
+    const double *weight;   /* or NULL; else an (n - m1) x (n - m1) row-major matrix W: the
+                             * last n - m1 components of y, of the error and of the Newton
+                             * increments are measured as W times them (e.g. velocities in
+                             * units of the displacement they cause) */
     double h_max;       /* largest step */
     double h_init;      /* first step if the state has none (0: 1e-3) */
     double thet;        /* Jacobian reuse: refreshed when Newton contracts slower than this

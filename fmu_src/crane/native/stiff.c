@@ -73,17 +73,9 @@ int crane_radau5_advance(const crane_model *m, crane_state *s, double t_end, con
     memset(&p, 0, sizeof p);
     p.n = 2 * m->n;
     p.m1 = m->n;                 /* q' = v: systems of size n */
-    /* error in the energy norm of each coordinate: a velocity error omega_i atol weighs as
-     * a displacement error atol, so a stiff mode's tiny fast ringing (far below atol in
-     * displacement) does not hold the step down to its period */
-    double atol_v[MAXY];
-    for (int i = 0; i < m->n; i++) {
-        atol_v[i] = m->atol;
-        atol_v[m->n + i] = m->atol * m->omega_q[i];
-    }
     p.rtol = m->rtol;
     p.atol = m->atol;
-    p.atol_v = atol_v;
+    p.weight = m->vweight;       /* velocities by the displacement they cause (model.h) */
     p.h_max = m->h_max;
     p.thet = RADAU5_THET;
     p.max_steps = (long)m->max_steps;
@@ -189,10 +181,92 @@ static double spectral_radius(const crane_model *m, const double *A, int *top)
     return sqrt(exp(log_growth / averaged));   /* growth of J^2 per iteration: radius^2 */
 }
 
+/* ------------------------------------------------------- velocity error weight */
+
+/* K = -df/dq (n x n) of the generalized force at (q, q' = 0), drives at rest, by central
+ * differences, symmetrized; and the mass matrix there */
+static int stiffness_and_mass(const crane_model *m, const double *q, double *K, double *Mm)
+{
+    const int n = m->n;
+    const double pos[3] = {0, m->par[CRANE_PAR_TROLLEY1_X0], m->par[CRANE_PAR_TROLLEY2_X0]};
+    const double zero[3] = {0, 0, 0};
+    double qq[MAXN], qd[MAXN] = {0}, fp[MAXN], fm[MAXN], Mtmp[MAXN * MAXN];
+    crane_kin k;
+    memcpy(qq, q, (size_t)n * sizeof(double));
+    crane_kinematics(m, pos, zero, zero, qq, qd, &k);
+    crane_assemble(m, &k, zero, qq, qd, Mm, fp);
+    for (int j = 0; j < n; j++) {
+        const double h = 1e-6 * fmax(1, fabs(q[j]));
+        qq[j] = q[j] + h;
+        crane_kinematics(m, pos, zero, zero, qq, qd, &k);
+        crane_assemble(m, &k, zero, qq, qd, Mtmp, fp);
+        qq[j] = q[j] - h;
+        crane_kinematics(m, pos, zero, zero, qq, qd, &k);
+        crane_assemble(m, &k, zero, qq, qd, Mtmp, fm);
+        qq[j] = q[j];
+        for (int i = 0; i < n; i++) K[i * n + j] = -(fp[i] - fm[i]) / (2 * h);
+    }
+    for (int i = 0; i < n; i++)
+        for (int j = i + 1; j < n; j++) K[i * n + j] = K[j * n + i] = 0.5 * (K[i * n + j] + K[j * n + i]);
+    return crane_all_finite(K, n * n) && crane_all_finite(Mm, n * n) ? CRANE_OK : CRANE_NONFINITE;
+}
+
+/* W = Phi diag(1 / max(1, omega_k)) Phi^T M (model.h) from K Phi = M Phi Omega^2 at q
+ * (without the lug-distance constraint: the weight needs the modes' shapes and
+ * frequencies, not their last digit). With M = L L^T and C = L^-1 K L^-T = V Omega^2 V^T:
+ * Phi = L^-T V and Phi^T M = V^T L^T. */
+static int velocity_weight(const crane_model *m, const double *q, double *W)
+{
+    const int n = m->n;
+    double K[MAXN * MAXN], L[MAXN * MAXN], V[MAXN * MAXN], dinv[MAXN], w2[MAXN];
+    int status = stiffness_and_mass(m, q, K, L);
+    if (status) return status;
+    if (crane_cholesky(L, n, dinv)) return CRANE_SINGULAR_MASS;
+    for (int i = 0; i < n; i++) {             /* L: the factor, diagonal included */
+        L[i * n + i] = 1 / dinv[i];
+        for (int j = i + 1; j < n; j++) L[i * n + j] = 0;
+    }
+    for (int pass = 0; pass < 2; pass++) {     /* K <- L^-1 K, then (L^-1 K^T): C in K */
+        for (int j = 0; j < n; j++)
+            for (int i = 0; i < n; i++) {
+                double s = K[i * n + j];
+                for (int p = 0; p < i; p++) s -= L[i * n + p] * K[p * n + j];
+                K[i * n + j] = s * dinv[i];
+            }
+        for (int i = 0; i < n; i++)
+            for (int j = i + 1; j < n; j++) { double t = K[i * n + j]; K[i * n + j] = K[j * n + i]; K[j * n + i] = t; }
+    }
+    if (crane_symmetric_eigen(K, n, V, w2)) return CRANE_SINGULAR_CONSTRAINT;
+    double *Phi = W, *B = K;                   /* K is free now; W is written last */
+    double PhiB[MAXN * MAXN];
+    for (int j = 0; j < n; j++)                /* Phi = L^-T V, column by column */
+        for (int i = n - 1; i >= 0; i--) {
+            double s = V[i * n + j];
+            for (int p = i + 1; p < n; p++) s -= L[p * n + i] * Phi[p * n + j];
+            Phi[i * n + j] = s * dinv[i];
+        }
+    for (int k = 0; k < n; k++) {              /* B = diag(1 / omega) V^T L^T */
+        const double inv_omega = 1 / fmax(1, sqrt(fmax(0, w2[k])));
+        for (int j = 0; j < n; j++) {
+            double s = 0;
+            for (int p = 0; p <= j; p++) s += V[p * n + k] * L[j * n + p];
+            B[k * n + j] = inv_omega * s;
+        }
+    }
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            double s = 0;
+            for (int k = 0; k < n; k++) s += Phi[i * n + k] * B[k * n + j];
+            PhiB[i * n + j] = s;
+        }
+    memcpy(W, PhiB, sizeof PhiB);
+    return crane_all_finite(W, n * n) ? CRANE_OK : CRANE_NONFINITE;
+}
+
 /* solver.method: as given, or (0) the stiff method when the explicit method's stability
  * limit at the highest mode, h <= DOP853_STABILITY / omega_max, would force steps shorter
  * than EXPLICIT_STEP_FLOOR: DOP853 then costs ~12.5 evaluations per step, 5 |lambda|max per
- * second, more than RADAU5 needs on these cranes (1,500-4,700 per second, measured; README,
+ * second, more than RADAU5 needs on these cranes (800-2,600 per second, measured; README,
  * "Stiff cranes", for why the bound sits above the paper's cranes rather than at the
  * crossover). */
 #define DOP853_STABILITY 2.5      /* |h lambda| where DOP853's step settles on the cranes */
@@ -203,16 +277,20 @@ void crane_choose_method(crane_model *m)
     double q[MAXN], A[MAXN * MAXY];
     m->omega_max = NAN;
     m->top_coordinate = -1;
-    for (int i = 0; i < n; i++) m->omega_q[i] = 1;
-    if (crane_undeformed(m, q, NULL) == CRANE_OK && acceleration_jacobian(m, q, A) == CRANE_OK) {
-        m->omega_max = spectral_radius(m, A, &m->top_coordinate);
-        for (int i = 0; i < n; i++) m->omega_q[i] = fmax(1, sqrt(fabs(A[i * 2 * n + i])));
-    }
+    const int known = crane_undeformed(m, q, NULL) == CRANE_OK && acceleration_jacobian(m, q, A) == CRANE_OK;
+    if (known) m->omega_max = spectral_radius(m, A, &m->top_coordinate);
     const int asked = (int)m->par[CRANE_PAR_SOLVER_METHOD];
     if (asked == CRANE_EXPLICIT || asked == CRANE_STIFF)
         m->method = asked;
     else
         m->method = m->omega_max * EXPLICIT_STEP_FLOOR > DOP853_STABILITY ? CRANE_STIFF : CRANE_EXPLICIT;
+    /* the stiff method's weight: from the modes, else each coordinate's own frequency */
+    memset(m->vweight, 0, sizeof m->vweight);
+    for (int i = 0; i < n; i++) m->vweight[i * n + i] = 1;
+    if (m->method == CRANE_STIFF && known && velocity_weight(m, q, m->vweight) != CRANE_OK) {
+        memset(m->vweight, 0, sizeof m->vweight);
+        for (int i = 0; i < n; i++) m->vweight[i * n + i] = 1 / fmax(1, sqrt(fabs(A[i * 2 * n + i])));
+    }
 }
 
 /* ------------------------------------------------------- the step budget's message */
