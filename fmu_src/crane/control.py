@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 
 from .linearization import linearize
 from .parameters import ParameterError, Parameters
@@ -293,7 +294,7 @@ def move_steps(distance: float, a_max: float, v_max: float, h: float,
     last t_final (s), at a_final <= a_max (a gentle final approach; none by default: the
     trapezoid). Each step's value is the mean over the step of that continuous profile, so
     the limits hold and the speeds on the grid are the profile's; its peak speed (a short
-    move) or the cruise's length is found by bisection so that the move, under a
+    move) or the cruise's length is found (Brent's method) so that the move, under a
     zero-order hold, ends exactly at the distance."""
     D = abs(distance)
     if D == 0:
@@ -308,18 +309,13 @@ def move_steps(distance: float, a_max: float, v_max: float, h: float,
         v = h * np.cumsum(a)                    # clipped: round-off never exceeds a_max
         return a, h * np.sum(v) - 0.5 * h * h * np.sum(a)   # distance under a zero-order hold
 
-    def bisect(f, lo, hi):
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            if mid in (lo, hi):
-                break
-            lo, hi = (mid, hi) if f(mid) < D else (lo, mid)
-        return 0.5 * (lo + hi)
+    def solve(f, hi):                        # f(x) = D on [0, hi], f increasing
+        return scipy.optimize.brentq(lambda x: f(x) - D, 0.0, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
 
     if steps(v_max, 0.0)[1] >= D:           # a short move: no cruise, a lower peak speed
-        peak, cruise = bisect(lambda x: steps(x, 0.0)[1], 0.0, v_max), 0.0
+        peak, cruise = solve(lambda x: steps(x, 0.0)[1], v_max), 0.0
     else:
-        peak, cruise = v_max, bisect(lambda x: steps(v_max, x)[1], 0.0, D / v_max + 1.0)
+        peak, cruise = v_max, solve(lambda x: steps(v_max, x)[1], D / v_max + 1.0)
     return math.copysign(1.0, distance) * steps(peak, cruise)[0]
 
 
@@ -346,12 +342,23 @@ def shaped_move(distance: float, a_max: float, v_max: float, h: float, shaper, b
 
 # --------------------------------------------------------------------------- controller
 
+def _powers(row: np.ndarray, A: np.ndarray, n: int) -> np.ndarray:
+    """row A^k for k = 0 .. n-1 (rows), by doubling: log2(n) matrix products."""
+    R = np.empty((n, row.size))
+    R[0], P, filled = row, A, 1             # P = A^filled
+    while filled < n:
+        m = min(filled, n - filled)
+        R[filled:filled + m] = R[:m] @ P
+        filled += m
+        P = P @ P
+    return R
+
+
 class AxisController:
-    """One axis in time: step(measured, target) -> the acceleration of the step after the
-    current one (module doc). Step k reads the crane at t_k; the crane applies u_k (the
-    previous output) over [t_k, t_k+1] and the new output w = u_k+1 over the next step.
-    Per step only a few small matrix-vector products: everything else is prepared when the
-    move is planned."""
+    """One axis: its design, its planned move and its state in time (module doc). Step k
+    reads the crane at t_k; the crane applies u_k (the previous output) over [t_k, t_k+1]
+    and the new output w = u_k+1 over the next step. The per-step law of both axes is
+    Controller.bind's; everything else is prepared here when the move is planned."""
 
     def __init__(self, axis: Axis, mode: str, model: AxisModel, h: float, a_max: float,
                  v_max: float, tuning: Tuning):
@@ -361,7 +368,6 @@ class AxisController:
         self.target = None
         self.u = self.u_prev = 0.0  # u_k (in flight) and u_k-1
         self.k = 0
-        self.x_hat = None
         if mode != "trapezoid":
             self._shaper = zvd_shaper(model.swing_omega, tuning.zvd_zeta, h)
         if mode == "lqr":
@@ -374,14 +380,16 @@ class AxisController:
             IL = np.eye(n) - d.L @ model.C
             M = np.column_stack([IL @ d.Ad, IL @ d.bd, -d.L @ model.y0, d.L])
             self._M = np.vstack([M, Kx @ M])
-            self._z = np.zeros(M.shape[1])
-            self._z[n + 1] = 1.0
             self._n = n
 
-    def _start(self, y, target):
+    def first_estimate(self, y: np.ndarray) -> np.ndarray:
+        """The state from the measured outputs y (Axis.measured) alone, by least squares."""
+        return np.linalg.lstsq(self.lqr.C, y - self.model.y0, rcond=None)[0]
+
+    def _start(self, position, target):
         """Plan the move from the measured position to the target (a move from rest)."""
-        self.start, self.target = float(y[0]), target
-        distance, h = target - y[0], self.h
+        self.start, self.target = position, target
+        distance, h = target - position, self.h
         if self.mode == "trapezoid":
             plan = move_steps(distance, self.a_max, self.v_max, h)
         else:
@@ -393,40 +401,30 @@ class AxisController:
             # has applied plan[j - 1] over [t_j, t_j+1] (one step in flight, module doc); its
             # feedback term Kx x_ref, and after the plan the state at rest on the target
             d = self.lqr
-            x = d.target * (self.start - self.model.y0[0])
-            feed = [float(self._Kx @ x)]
-            for a in [0.0, *self.plan]:
-                x = d.Ad @ x + d.bd * a
-                feed.append(float(self._Kx @ x))
-            feed.append(float(self._Kx @ d.target) * (target - self.model.y0[0]))
-            self._feed = feed
+            applied = np.concatenate([[0.0], plan])
+            R = _powers(self._Kx, d.Ad, applied.size + 1)        # Kx Ad^k
+            response = np.convolve(R[:-1] @ d.bd, applied)[:applied.size]
+            feed = R @ (d.target * (self.start - self.model.y0[0]))
+            feed[1:] += response
+            self._feed = [*feed.tolist(), float(self._Kx @ d.target) * (target - self.model.y0[0])]
         self.k = 0
 
-    def step(self, y: np.ndarray, target: float) -> float:
-        """The next output (m/s2) from the measured outputs y (Axis.measured, at t_k)."""
+    def command(self, position: float, speed: float, target: float, feedback: float = 0.0) -> float:
+        """The next output (m/s2) from the measured position and speed at t_k and, for lqr,
+        the feedback Kx x_k of the state estimate."""
         if self.plan is None or target != self.target:
-            self._start(y, target)
+            self._start(position, target)
         k = self.k
         plan, n = self.plan, len(self.plan)
         w = plan[k] if k < n else 0.0
         if self.mode == "lqr":
-            z, m = self._z, self._n
-            if self.x_hat is None:   # the first estimate: least squares from y alone
-                x = np.linalg.lstsq(self.lqr.C, y - self.model.y0, rcond=None)[0]
-                feedback = float(self._Kx @ x)
-            else:
-                z[m] = self.u_prev
-                z[m + 2:] = y
-                r = self._M @ z
-                x, feedback = r[:m], float(r[m])
-            z[:m] = self.x_hat = x
             feed = self._feed[k] if k < len(self._feed) else self._feed[-1]
             u_ref = plan[k - 1] if 0 < k <= n else 0.0
             w += feed - feedback - self._Ku * (self.u - u_ref)
         self.k = k + 1
         # limits: |w| <= a_max and the speed at the end of the step w acts in within v_max
         h = self.h
-        v_next = float(y[1]) + h * self.u
+        v_next = speed + h * self.u
         lo = max(-self.a_max, (-self.v_max - v_next) / h)
         hi = min(self.a_max, (self.v_max - v_next) / h)
         w = min(max(w, lo), hi) if lo <= hi else (lo if v_next < 0 else hi)
@@ -441,28 +439,65 @@ class Controller:
         lin = linearize(design)
         self.axes = [AxisController(axis, mode, axis_model(lin, axis), h, limits[axis.limit_a],
                                     limits[axis.limit_v], tuning) for axis in AXES]
+        self._names = None
 
     def bind(self, names, outputs):
-        """step() on a vector of values named by names: a function values -> the commands
-        named by outputs (crane input names, m/s2): the FMU's per-step call."""
+        """The per-step law on a vector of values named by names: a function values -> the
+        commands named by outputs (crane input names, m/s2), the FMU's per-step call. The
+        estimators of the lqr axes are one product M z of their stacked matrices, z =
+        (x_k-1 of each, u_k-1 of each, 1, the span of values holding every measurement and
+        target), so that a step costs one slice copy, one numpy product and a few float
+        operations per axis (numpy's gathers cost more than all of these)."""
         index = {n: i for i, n in enumerate(names)}
-        plan = [(c, [index[n] for n in c.axis.measured], index[c.axis.target]) for c in self.axes]
-        source = [next(i for i, c in enumerate(self.axes) if name in c.axis.inputs) for name in outputs]
+        axes = self.axes
+        source = [next(i for i, c in enumerate(axes) if name in c.axis.inputs) for name in outputs]
+        read = [index[n] for c in axes for n in (*c.axis.measured, c.axis.target)]
+        lo, hi = min(read), max(read) + 1
+        scalars = [(index[c.axis.position] - lo, index[c.axis.speed] - lo, index[c.axis.target] - lo) for c in axes]
+        lqr = [c for c in axes if c.mode == "lqr"]
+        x_at = np.cumsum([0, *(c._n for c in lqr)])    # each lqr axis's x in z
+        S, q = x_at[-1], len(lqr)
+        z = np.zeros(S + q + 1 + hi - lo)
+        z[S + q] = 1.0
+        y = z[S + q + 1:]                               # values[lo:hi]
+        M = np.zeros((S + q, z.size))
+        measured = []
+        for i, c in enumerate(lqr):
+            measured.append([index[n] - lo for n in c.axis.measured])
+            rows = np.r_[x_at[i]:x_at[i + 1], S + i]
+            cols = np.r_[x_at[i]:x_at[i + 1], S + i, S + q, np.add(measured[-1], S + q + 1)]
+            M[np.ix_(rows, cols)] = c._M
+        slot = [lqr.index(c) if c in lqr else None for c in axes]
+        first = [True]
 
         def step(values):
-            a = [c.step(values[rows], float(values[target])) for c, rows, target in plan]
+            y[:] = values[lo:hi]
+            feedback = ()
+            if lqr and first:          # the first estimate: least squares from y alone
+                for i, c in enumerate(lqr):
+                    z[x_at[i]:x_at[i + 1]] = c.first_estimate(y[measured[i]])
+                feedback = [float(c._Kx @ z[x_at[i]:x_at[i + 1]]) for i, c in enumerate(lqr)]
+                first.clear()
+            elif lqr:
+                for i, c in enumerate(lqr):
+                    z[S + i] = c.u_prev
+                r = M.dot(z)
+                z[:S] = r[:S]
+                feedback = r[S:].tolist()
+            v = y.tolist()
+            a = [c.command(v[p], v[s], v[t], 0.0 if j is None else feedback[j])
+                 for c, (p, s, t), j in zip(axes, scalars, slot)]
             return [a[i] for i in source]
         return step
 
     def step(self, measured: dict, targets: dict) -> dict:
         """Crane inputs (girder.a, trolley1.a, trolley2.a) from the crane's outputs (by name)."""
-        out = {}
-        for c in self.axes:
-            y = np.array([measured[name] for name in c.axis.measured])
-            a = c.step(y, targets[c.axis.target])
-            for name in c.axis.inputs:
-                out[name] = a
-        return out
+        if self._names is None:
+            self._names = [*dict.fromkeys(n for c in self.axes for n in (*c.axis.measured, c.axis.target))]
+            self._outputs = [n for c in self.axes for n in c.axis.inputs]
+            self._law = self.bind(self._names, self._outputs)
+        values = np.array([float({**measured, **targets}[n]) for n in self._names])
+        return dict(zip(self._outputs, self._law(values)))
 
 
 # --------------------------------------------------------------------------- FMU variables
