@@ -1,15 +1,9 @@
 """Helpers of the standalone FMUs' tests (test_standalone_fmu.py, test_fmi3.py): the runs
-they compare, the C hosts (tests/c_host/standalone_host{2,3}.c) for Linux and, under wine,
-Windows, and the log of fmpy's instances.
-
-fmpy routes every FMI 2.0 log message of the process through one native proxy that calls
-the Python logger registered last (see test_fmu_cosimulation.py): :func:`route_fmi2_log`
-points it at one logger that lives as long as the process. FMI 3.0 instances get
-:data:`fmi3_logger` at instantiation.
+they compare and the C hosts (tests/c_host/standalone_host{2,3}.c) for Linux and, under wine,
+Windows. The log of fmpy's instances and the drives come from fmi_support.py.
 """
 from __future__ import annotations
 
-import ctypes
 import os
 import shutil
 import subprocess
@@ -17,54 +11,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 import crane
+from fmi_support import (INPUT_NAMES, LOG, accel_of, fmi3_logger, input_signal,  # noqa: F401
+                         logged, route_fmi2_log)
 from fmu_build import standalone, toolchain
 
 ROOT = Path(__file__).resolve().parents[1]
 HOST_DIR = ROOT / "tests" / "c_host"
 OUTPUT_NAMES = crane.OUTPUT_NAMES
-INPUT_NAMES = tuple(i.name for i in crane.INPUTS)
 UNITS = {o.name: o.unit for o in crane.OUTPUTS}
 DT = 0.01
 ERROR = 3   # fmi2Error, fmi3Error
-
-# --------------------------------------------------------------------------- logs
-
-LOG: list[tuple[int, str]] = []   # (status, message) of every instance
-
-
-def _log2(env, instance, status, category, message):
-    LOG.append((status, message.decode(errors="replace")))
-
-
-def fmi3_logger(env, status, category, message):
-    LOG.append((status, message.decode(errors="replace")))
-
-
-_LOGGER2 = fmi2CallbackLoggerTYPE(_log2)
-_KEEP_ALIVE = []
-
-
-def route_fmi2_log() -> None:
-    """fmpy's FMI 2 logger proxy -> LOG (for the process); LOG cleared."""
-    from fmpy import calloc, free
-    from fmpy.logging import addLoggerProxy
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _LOGGER2
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(callbacks))
-    _KEEP_ALIVE.append(callbacks)
-    LOG.clear()
-
-
-def logged(status=None) -> str:
-    return "\n".join(m for s, m in LOG if status is None or s == status)
-
 
 # --------------------------------------------------------------------------- runs
 
@@ -89,27 +47,6 @@ VARIANTS = {
                     "trolley1.x0": 3.5, "init.thetaY1": 0.03, "init.equilibrium": False,
                     "girder.modes": 4, "rope.modes": 2, "girder.zeta": 0.01}, MIXED),
 }
-
-
-def accel_of(pieces):
-    """The accelerations at time t (s) of piecewise-constant pieces."""
-    def accel(t):
-        ms = round(t * 1000.0)
-        value = pieces[0][1]
-        for start, a in pieces:
-            if ms >= start:
-                value = a
-        return value
-    return accel
-
-
-def input_signal(pieces, t_end):
-    """The pieces as an fmpy input signal: a repeated time point at each corner."""
-    rows = [(0.0, *pieces[0][1])]
-    for (_, before), (start, after) in zip(pieces, pieces[1:]):
-        rows += [(start / 1000.0, *before), (start / 1000.0, *after)]
-    rows.append((t_end, *pieces[-1][1]))
-    return np.array(rows, dtype=[("time", float)] + [(n, float) for n in INPUT_NAMES])
 
 
 def step_inputs(pieces, n_steps, dt=DT) -> np.ndarray:

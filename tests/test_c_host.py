@@ -11,7 +11,6 @@ here with pythonfmu and patched with fmu_binary) so that they do not depend on t
 """
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys
@@ -389,32 +388,18 @@ def test_exception_is_fmi2Error_and_other_instance_goes_on(host, probe_dir, work
 def test_exception_is_fmi2Error_in_fmpy(probe_fmu, work):
     """In a Python host too: fmi2Error (fmpy raises with status 3), the message reaches the
     logger with status fmi2Error, and fmi2Reset brings the instance back."""
-    from ctypes import byref
-    from fmpy import calloc, free, read_model_description
+    from fmpy import read_model_description
     from fmpy.fmi1 import FMICallException
-    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
-                           fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    from fmpy.fmi2 import FMU2Slave
+    from fmi_support import route_fmi2_log
 
     md = read_model_description(str(probe_fmu))
     d = extract(probe_fmu, work / "probe_fmpy")
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    messages = []
-
-    def logger(env, name, status, category, message):
-        messages.append((status, message.decode()))
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    try:
-        from fmpy.logging import addLoggerProxy
-        addLoggerProxy(byref(callbacks))
-    except Exception:
-        pass
+    messages = route_fmi2_log([])
 
     s = FMU2Slave(guid=md.guid, unzipDirectory=str(d), modelIdentifier="ProbeSlave", instanceName="p")
-    s.instantiate(callbacks=callbacks)
+    s.instantiate()
     s.setReal([vr["fail_at"]], [0.01])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from crane_scenarios import closed_loop, closed_loop_scenarios
+from fmi_support import route_fmi2_log
 
 STEP = 0.01
 DURATION = 45.0
@@ -27,32 +28,12 @@ MOVES = {
 }
 MODES = {"lqr": 1, "zvd": 2, "trapezoid": 3}
 
-# fmpy sends every FMU's log messages, process-wide, to the logger registered last; one kept
-# alive for the process (README, Errors: the fmpy pitfall), collecting the messages
-LOG: list[str] = []
-_KEEP_ALIVE = []
-
-
-def _log_message(env, instance, status, category, message):
-    LOG.append(message.decode(errors="replace"))
+LOG: list[tuple[int, str]] = []   # (status, message) of fmpy's instances (tests/fmi_support.py)
 
 
 @pytest.fixture(autouse=True)
 def fmpy_log():
-    import ctypes
-    from fmpy import calloc, free
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-    from fmpy.logging import addLoggerProxy
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(_log_message)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(callbacks))
-    _KEEP_ALIVE.append(callbacks)
-    LOG.clear()
-    return LOG
+    return route_fmi2_log(LOG)
 
 
 @pytest.fixture(scope="session")
@@ -153,7 +134,7 @@ def test_bad_parameter_fails_at_initialization_in_fmpy(fmus, bad, name):
     from fmpy.fmi1 import FMICallException
     with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):
         closed_loop.run_fmpy(*fmus, {}, {**LIMITS, **bad}, 1.0, STEP)
-    assert any(f"invalid controller parameter {name}" in m for m in LOG), LOG
+    assert any(f"invalid controller parameter {name}" in m for _, m in LOG), LOG
 
 
 @pytest.mark.parametrize("bad,name", BAD)

@@ -5,15 +5,11 @@ folder. Its results are compared with the direct solve of the model core; failur
 reach the importer as fmi2Error with a logged message, and leave the process able to run
 other and new instances.
 
-fmpy note: fmpy routes every FMU log message of the process through one native proxy that
-calls the Python logger registered last. A logger passed to ``simulate_fmu`` stays that
-target after its ctypes wrapper is freed, and the next message crashes the process. So these
-tests never pass ``logger=``: an autouse fixture points the proxy at one logger that lives as
-long as the process, and every instance logs there.
+These tests never pass ``logger=`` to fmpy: an autouse fixture points fmpy's process-wide
+logger proxy at one logger that lives as long as the process (tests/fmi_support.py says why).
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import math
 import os
@@ -29,14 +25,14 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import FMU2Slave
 from fmpy.simulation import apply_start_values, instantiate_fmu
 from fmpy.validation import validate_fmu
 
 import build_fmu
 import crane
 from crane import PARAMETERS, CraneModel, Parameters
+from fmi_support import LOG, accel_of, input_signal, logged, route_fmi2_log, run_libcosim
 
 FMI2_ERROR = 3
 OUTPUT_NAMES = crane.OUTPUT_NAMES
@@ -44,37 +40,11 @@ INPUT_NAMES = tuple(i.name for i in crane.INPUTS)
 UNITS = {o.name: o.unit for o in crane.OUTPUTS}
 DT = 0.01
 
-# --------------------------------------------------------------------------- fmpy logging
-
-LOG: list[tuple[str, int, str]] = []  # (instance name, status, message)
-
-
-def _log_message(env, instance, status, category, message):
-    LOG.append((instance.decode() if instance else "", status, message.decode(errors="replace")))
-
-
-_LOGGER = fmi2CallbackLoggerTYPE(_log_message)
-_KEEP_ALIVE = []
-
 
 @pytest.fixture(autouse=True)
 def fmpy_log():
-    """Route fmpy's logger proxy to LOG (see the module doc); clear LOG."""
-    from fmpy import calloc, free
-    from fmpy.logging import addLoggerProxy
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _LOGGER
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(callbacks))
-    _KEEP_ALIVE.append(callbacks)
-    LOG.clear()
-    return LOG
-
-
-def logged(status=None) -> str:
-    return "\n".join(m for _, s, m in LOG if status is None or s == status)
+    """fmpy's log (tests/fmi_support.py), cleared for each test."""
+    return route_fmi2_log()
 
 
 # --------------------------------------------------------------------------- the FMU
@@ -150,29 +120,9 @@ A_BASE = 0.133 / 15.0
 BASELINE = ((0, (A_BASE, 0.0, 0.0)), (15000, (0.0, 0.0, 0.0)), (45000, (-A_BASE, 0.0, 0.0)))
 
 
-def accel_of(pieces):
-    def accel(t):
-        ms = round(t * 1000.0)
-        value = pieces[0][1]
-        for start, a in pieces:
-            if ms >= start:
-                value = a
-        return value
-    return accel
-
-
 def mixed_step(slave, k) -> np.ndarray:
     """Communication step k (10 ms) of the MIXED drive."""
     return step(slave, k * DT, DT, accel_of(MIXED)(k * DT))
-
-
-def input_signal(pieces, t_end):
-    """The pieces as an fmpy input signal: a repeated time point at each corner."""
-    rows = [(0.0, *pieces[0][1])]
-    for (_, before), (start, after) in zip(pieces, pieces[1:]):
-        rows += [(start / 1000.0, *before), (start / 1000.0, *after)]
-    rows.append((t_end, *pieces[-1][1]))
-    return np.array(rows, dtype=[("time", float)] + [(n, float) for n in INPUT_NAMES])
 
 
 def parameters(fmi_values=None) -> Parameters:
@@ -365,45 +315,9 @@ def test_reset_starts_over_with_new_parameters(md, unzipped):
 
 # --------------------------------------------------------------------------- libcosim
 
-LIBCOSIM_BASELINE = r"""
-import json, sys
-from libcosimpy.CosimEnums import CosimVariableType
-from libcosimpy.CosimExecution import CosimExecution
-from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-from libcosimpy.CosimManipulator import CosimManipulator
-from libcosimpy.CosimObserver import CosimObserver
-from libcosimpy.CosimSlave import CosimLocalSlave
-
-fmu, vr_in, vr_out, changes, t_end = json.loads(sys.stdin.read())
-log_output_level(CosimLogLevel.WARNING)
-ex = CosimExecution.from_step_size(step_size=10_000_000)  # 10 ms in ns
-slave = ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name="crane"))
-manipulator = CosimManipulator.create_override()
-ex.add_manipulator(manipulator)
-observer = CosimObserver.create_time_series(buffer_size=10000)
-ex.add_observer(observer)
-for v in vr_out:
-    observer.start_time_series(slave, v, CosimVariableType.REAL)
-for t, a in changes:  # a constant from t (ns) on
-    if t > 0:
-        assert ex.simulate_until(target_time=t)
-    manipulator.slave_real_values(slave, [vr_in], [a])
-assert ex.simulate_until(target_time=t_end)
-n = t_end // 10_000_000  # steps 1..n (libcosimpy trims samples at step number 0)
-series = [observer.time_series_real_samples(slave, v, from_step=1, sample_count=n) for v in vr_out]
-print(json.dumps({"times": list(series[0][0]), "steps": list(series[0][1]),
-                  "values": [list(s[2]) for s in series]}))
-"""
-
-
 def test_libcosim_baseline_equals_direct_solve(fmu, vr):
     """libcosim (a C++ importer) runs the 60-s baseline with the direct solve's results."""
-    changes = [(start * 1_000_000, a[0]) for start, a in BASELINE]
-    payload = [str(fmu), vr["girder.a"], [vr[n] for n in OUTPUT_NAMES], changes, 60_000_000_000]
-    done = subprocess.run([sys.executable, "-c", LIBCOSIM_BASELINE], input=json.dumps(payload),
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    data = json.loads(done.stdout.strip().splitlines()[-1])
+    data = run_libcosim(fmu, BASELINE, vr["girder.a"], [vr[n] for n in OUTPUT_NAMES], 60.0)
     ref = crane.simulate(Parameters(), 60.0, DT, accel_of(BASELINE))[1:]
     assert data["steps"] == list(range(1, len(ref) + 1))
     times = np.array(data["times"]) * 1e-9

@@ -6,17 +6,15 @@ forced (solver.method = 1): the first doStep fails with fmi2Error within the def
 of solver.maxSteps = 10,000 internal steps, its message names the mode, and the instance
 keeps its state. With the automatic choice the same crane runs.
 """
-import ctypes
 import subprocess
 
 import numpy as np
 import pytest
 from fmpy import instantiate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 import crane
+from fmi_support import route_fmi2_log
 from test_c_host import HOST_SRC, run_host
 from test_validity import with_strain
 
@@ -24,29 +22,12 @@ FMI2_WARNING, FMI2_ERROR = 1, 3
 IN_VR = [i.vr for i in crane.INPUTS]
 OUT_VR = [o.vr for o in crane.OUTPUTS]
 ROPE_03 = {"rope1.l": 0.0297, "rope.zeta": 0.98, "rope.modes": 4}
-LOG: list[tuple[int, str]] = []
-_KEEP = []
-
-
-def route_fmpy_log(sink: list) -> None:
-    """fmpy sends every FMU's messages to the logger proxy registered last: point it at sink
-    (appending (status, message)), keeping the callbacks alive for the process's lifetime."""
-    from fmpy import calloc, free
-    from fmpy.logging import addLoggerProxy
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(
-        lambda env, inst, status, cat, msg: sink.append((status, msg.decode(errors="replace"))))
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(callbacks))
-    _KEEP.append(callbacks)
+LOG: list[tuple[int, str]] = []   # (status, message)
 
 
 @pytest.fixture(autouse=True)
 def fmpy_log():
-    route_fmpy_log(LOG)
-    LOG.clear()
+    route_fmi2_log(LOG)
 
 
 def initialized(md, unzipped, values):

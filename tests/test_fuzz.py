@@ -13,7 +13,7 @@ from fmpy import instantiate_fmu
 from fmpy.fmi1 import FMICallException
 
 import crane
-from test_fmu_robustness import route_fmpy_log
+from fmi_support import route_fmi2_log
 
 SETS, SEED, T_END, DT, TIMEOUT = 100, 20261215, 2.0, 0.01, 60.0
 FMI2_ERROR = 3
@@ -50,7 +50,7 @@ def parameter_sets():
 def run_one(unzipped, md, values, drives, conn):
     """In a child process: instantiate, initialize with values, step; report the outcome."""
     log = []
-    route_fmpy_log(log)
+    route_fmi2_log(log)
     by_name = {v.name: v for v in md.modelVariables}
     slave = instantiate_fmu(unzipped, md, debug_logging=True)
     steps = 0

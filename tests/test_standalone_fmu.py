@@ -9,7 +9,6 @@ checks here.
 """
 from __future__ import annotations
 
-import json
 import math
 import re
 import subprocess
@@ -29,6 +28,7 @@ from standalone_support import (DT, ERROR, GIRDER_TRAVEL, INPUT_NAMES, LOG, OUTP
                                 compile_linux_host, compile_windows_host, direct_solve, fmi_loop,
                                 host_arguments, input_signal, logged, max_error, parse_host,
                                 route_fmi2_log, step_inputs, write_inputs)
+from fmi_support import run_libcosim
 
 IN_VR = [i.vr for i in crane.INPUTS]
 OUT_VR = [o.vr for o in crane.OUTPUTS]
@@ -218,44 +218,9 @@ def test_win64_dll_under_wine_equals_linux(md, unzipped, baseline_inputs, linux_
     assert len(result["time"]) == 1001 and err <= 1e-12, (name, err)
 
 
-LIBCOSIM = r"""
-import json, sys
-from libcosimpy.CosimEnums import CosimVariableType
-from libcosimpy.CosimExecution import CosimExecution
-from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-from libcosimpy.CosimManipulator import CosimManipulator
-from libcosimpy.CosimObserver import CosimObserver
-from libcosimpy.CosimSlave import CosimLocalSlave
-
-fmu, vr_in, vr_out, changes, t_end = json.loads(sys.stdin.read())
-log_output_level(CosimLogLevel.WARNING)
-ex = CosimExecution.from_step_size(step_size=10_000_000)  # 10 ms in ns
-slave = ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name="crane"))
-manipulator = CosimManipulator.create_override()
-ex.add_manipulator(manipulator)
-observer = CosimObserver.create_time_series(buffer_size=10000)
-ex.add_observer(observer)
-for v in vr_out:
-    observer.start_time_series(slave, v, CosimVariableType.REAL)
-for t, a in changes:  # a constant from t (ns) on
-    if t > 0:
-        assert ex.simulate_until(target_time=t)
-    manipulator.slave_real_values(slave, [vr_in], [a])
-assert ex.simulate_until(target_time=t_end)
-n = t_end // 10_000_000
-series = [observer.time_series_real_samples(slave, v, from_step=1, sample_count=n) for v in vr_out]
-print(json.dumps([list(s[2]) for s in series]))
-"""
-
-
 def test_libcosim_equals_fmpy(standalone_fmu):
     """libcosim (a C++ importer) runs 20 s of the girder travel as fmpy does, to 1e-12."""
-    changes = [(start * 1_000_000, a[0]) for start, a in GIRDER_TRAVEL if start < 20000]
-    payload = [str(standalone_fmu), IN_VR[0], OUT_VR, changes, 20_000_000_000]
-    done = subprocess.run([sys.executable, "-c", LIBCOSIM], input=json.dumps(payload),
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr[-3000:]
-    values = json.loads(done.stdout.strip().splitlines()[-1])
+    values = run_libcosim(standalone_fmu, GIRDER_TRAVEL, IN_VR[0], OUT_VR, 20.0)["values"]
     result = {n: np.array(v) for n, v in zip(OUTPUT_NAMES, values)}
     reference = simulate_fmu(str(standalone_fmu), stop_time=20.0, output_interval=DT,
                              input=input_signal(GIRDER_TRAVEL, 20.0))[1:]
