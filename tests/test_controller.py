@@ -301,6 +301,21 @@ def test_move_is_exact_and_within_the_limits(distance, final):
         assert np.allclose(np.abs(tail[:-1]), final[0], rtol=1e-9) and np.max(np.abs(tail)) <= final[0] * (1 + 1e-9)
 
 
+@pytest.mark.parametrize("positions", [(4.0, 6.5), (1.0, 3.5)])
+def test_swing_mode_of_an_elastic_design_is_the_cargos_swing(positions):
+    """The mode the shaper and the final phase are designed for (axis_model's swing_omega)
+    on the elastic baseline (N = 3, M = 1), both axes: the cargo's swing, within 1 % of the
+    rigid crane's (measured 0-0.7 %), not a girder mode (8.35 rad/s in the traverse, which
+    the eigenvectors of the full axis model, drive included, once picked)."""
+    from crane import Parameters, linearize
+    from crane.control import AXES, axis_model
+    rigid = linearize(Parameters(n_girder=0, n_rope=0))
+    elastic = linearize(Parameters(X1_0=positions[0], X2_0=positions[1]))
+    for axis in AXES:
+        expected = axis_model(rigid, axis).swing_omega
+        assert abs(axis_model(elastic, axis).swing_omega / expected - 1) < 0.01, axis.name
+
+
 def test_zvd_leaves_no_swing_on_the_rigid_crane_and_the_plain_move_does():
     """The controller (crane.control, no FMU) on the rigid crane (CraneModel), both axes, in
     the Jacobi timing: after the shaped command ZVD and LQR leave < 1e-5 rad (rounding the
