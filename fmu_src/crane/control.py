@@ -447,7 +447,8 @@ class Controller:
         estimators of the lqr axes are one product M z of their stacked matrices, z =
         (x_k-1 of each, u_k-1 of each, 1, the span of values holding every measurement and
         target), so that a step costs one slice copy, one numpy product and a few float
-        operations per axis (numpy's gathers cost more than all of these)."""
+        operations per axis (numpy's gathers cost more than all of these). One law per
+        controller: the axes keep its state."""
         index = {n: i for i, n in enumerate(names)}
         axes = self.axes
         source = [next(i for i, c in enumerate(axes) if name in c.axis.inputs) for name in outputs]
@@ -496,7 +497,8 @@ class Controller:
             self._names = [*dict.fromkeys(n for c in self.axes for n in (*c.axis.measured, c.axis.target))]
             self._outputs = [n for c in self.axes for n in c.axis.inputs]
             self._law = self.bind(self._names, self._outputs)
-        values = np.array([float({**measured, **targets}[n]) for n in self._names])
+        given = {**measured, **targets}
+        values = np.array([float(given[n]) for n in self._names])
         return dict(zip(self._outputs, self._law(values)))
 
 
