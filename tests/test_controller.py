@@ -75,9 +75,10 @@ def test_limits_are_never_exceeded_and_the_move_ends_on_target(runs, move, mode)
 
 
 # measured here: residual swing trapezoid 0.0198 (girder) / 0.0214 rad (trolley); zvd
-# 0.00151 / 0.00154 (13.1 / 13.9x smaller), lqr 0.00152 / 0.00152 (13.0 / 14.1x): the cargo's
-# lean when the drive enters the band, which the final approach bounds (approach.swing =
-# 0.0015 rad on the design model). Arrival: trapezoid 16.57 s, zvd and lqr 20.36-20.37 s (1.23x).
+# 0.00125 / 0.00120 (15.9 / 17.8x smaller), lqr 0.00123 / 0.00119 (16.1 / 18.1x): the cargo's
+# lean when the drive enters the band, which the shaped move's final phase sets (0.00116 rad
+# on the rigid design model, approach.band = 1 cm). Arrival: trapezoid 16.57 s, zvd and lqr
+# 20.27 s (1.22x).
 @pytest.mark.parametrize("move", MOVES)
 @pytest.mark.parametrize("mode", ["zvd", "lqr"])
 def test_residual_swing_at_least_ten_times_smaller_than_the_trapezoids(runs, move, mode):
