@@ -36,7 +36,11 @@ import threading
 import time
 from pathlib import Path
 
-from .drives import accelerations, grid, input_signal
+import numpy as np
+
+from crane.outputs import INPUT_NAMES
+
+from .drives import input_signal
 from .sweep_file import Sweep, load_sweep
 from .sweep_metrics import METRICS
 from .sweep_run import Job, run_one
@@ -69,13 +73,11 @@ class SweepError(RuntimeError):
 
 # --------------------------------------------------------------------------- the job
 
-def rest_time(sweep: Sweep) -> float:
-    """The time (s) from which every drive acceleration is zero."""
-    dt = sweep.step
-    t = grid(sweep.duration, dt)[:-1]
-    accel = accelerations(sweep.drive, dt)
-    moving = [tk for tk in t if any(a != 0.0 for a in accel(tk))]
-    return float(moving[-1] + dt) if moving else 0.0
+def rest_time(inputs, dt: float) -> float:
+    """The time (s) from which every drive acceleration is zero, from the input table (row k
+    holds over [t_k, t_k + dt])."""
+    moving = np.flatnonzero(np.any([inputs[n][:-1] != 0.0 for n in INPUT_NAMES], axis=0))
+    return float(inputs["time"][moving[-1]] + dt) if len(moving) else 0.0
 
 
 def make_job(sweep: Sweep, fmu_path: Path, series: bool = False) -> Job:
@@ -86,8 +88,9 @@ def make_job(sweep: Sweep, fmu_path: Path, series: bool = False) -> Job:
         guid = read_model_description(str(fmu_path)).guid
     except Exception as e:
         raise SweepError(f"{fmu_path}: not a readable FMU: {e}") from None
+    inputs = input_signal(sweep.drive, sweep.duration, sweep.step)
     return Job(data, hashlib.sha256(data).hexdigest(), guid, sweep.duration, sweep.step,
-               input_signal(sweep.drive, sweep.duration, sweep.step), rest_time(sweep), series)
+               inputs, rest_time(inputs, sweep.step), series)
 
 
 # --------------------------------------------------------------------------- the table
