@@ -2,6 +2,7 @@
 memory over a 1,000-sample sweep.
 
     python benchmarks/bench_sweep.py [--runs 24] [--repeat 3] [--samples 1000] [--fmu PATH]
+                                     [--quiet-wait S] [--no-industrial]
 
 0. The industrial crane (scenarios/industrial.toml), each payload, 60 s: the direct solve
    (``crane.simulate``) and the FMU through fmpy (``runner.simulate_run``), x real time by
@@ -15,7 +16,8 @@ memory over a 1,000-sample sweep.
    the command does. Every repetition is printed, with the CPU time other processes took on
    the machine meanwhile (from the system's CPU counters minus this process tree's: a
    benchmark on a shared machine means something only where that is near zero) and the
-   load average. Speed-up = serial / cluster wall time. Scheduling overhead per run =
+   load average (``--quiet-wait S``: each repetition first waits up to S s for a quiet
+   machine). Speed-up = serial / cluster wall time. Scheduling overhead per run =
    (cluster wall time x workers - sum of the runs' own wall times) / runs, against the mean
    run time: everything that is not a run (connecting, scattering the FMU, the gaps between
    runs on a worker, the end where one worker has finished and the other not, merging the
@@ -193,6 +195,19 @@ def industrial(fmu) -> None:
               f"{s.duration / fw:.0f}x ({s.duration / fc:.0f}x per CPU second)")
 
 
+def wait_until_quiet(limit: float) -> str:
+    """Wait (at most ``limit`` s) until other processes have used under 5 % of the machine
+    for 3 s; say how it went."""
+    t0 = time.monotonic()
+    while True:
+        with OthersCPU() as q:
+            time.sleep(3.0)
+        if q.cpu < 0.05 * q.wall * psutil.cpu_count():
+            return f"quiet after {time.monotonic() - t0:.0f} s"
+        if time.monotonic() - t0 > limit:
+            return f"not quiet after {limit:.0f} s, measured anyway"
+
+
 def _task_stream_split(records, t_enter: float, t_return: float):
     """From Dask's task stream of one sweep: the mean gap (s) between consecutive runs on a
     worker, the start (sweep called -> first run started) and the end (last run finished ->
@@ -208,7 +223,7 @@ def _task_stream_split(records, t_enter: float, t_return: float):
     return sum(gaps) / max(len(gaps), 1), first - t_enter, t_return - last
 
 
-def speed(fmu, runs: int, repeat: int, tmp: Path):
+def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
     """Part 1; returns the running cluster (for part 2)."""
     from dask.distributed import Client, get_task_stream
 
@@ -230,6 +245,8 @@ def speed(fmu, runs: int, repeat: int, tmp: Path):
     ratios, overheads = [], []
     for k in range(repeat):
         out_serial, out_par = tmp / f"serial-{k}", tmp / f"cluster-{k}"
+        if quiet_wait:
+            print(f"  #{k + 1}: {wait_until_quiet(quiet_wait)}")
         with OthersCPU() as quiet_s:
             t = time.perf_counter()
             serial = sweep(grid, workers=0, fmu=fmu, out=out_serial, figures=False)
@@ -296,6 +313,9 @@ def main(argv=None) -> int:
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--fmu", type=Path, default=None)
     ap.add_argument("--no-industrial", action="store_true", help="skip part 0")
+    ap.add_argument("--quiet-wait", type=float, default=0.0, metavar="S",
+                    help="before each repetition of part 1, wait up to S s for the machine to be "
+                         "quiet (others under 5 %% for 3 s); every repetition is reported")
     args = ap.parse_args(argv)
     fmu = ensure_fmu(args.fmu)
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
@@ -303,7 +323,7 @@ def main(argv=None) -> int:
           f"{psutil.cpu_count()} cores")
     if not args.no_industrial:
         industrial(fmu)
-    cluster = speed(fmu, args.runs, args.repeat, tmp)
+    cluster = speed(fmu, args.runs, args.repeat, tmp, args.quiet_wait)
     try:
         if args.samples:
             memory(fmu, args.samples, tmp, cluster)

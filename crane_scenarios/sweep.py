@@ -32,7 +32,6 @@ import pickle
 import shutil
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -52,7 +51,8 @@ SERIES = "series"
 FIGURES = "figures"
 FLUSH_SECONDS = 1.0
 FLUSH_ROWS = 200
-PROGRESS_INTERVAL = "0.5s"   # the progress bar's refresh (Dask's default 100 ms)
+PROGRESS_INTERVAL = 0.5   # s, the progress bar's refresh on a terminal
+WINDOW_MIN, WINDOW_PER_THREAD = 64, 4   # runs submitted at a time (see _window)
 # The sweep's LocalCluster (README, "Parameter sweeps", speed): on a machine whose every core
 # runs a worker, whatever else wakes up takes its time from a run. Dask's statistical profiler
 # samples every worker's stack every 10 ms (measured: a run of the baseline crane 10 % more CPU);
@@ -236,10 +236,13 @@ class _Memory:
 
 # --------------------------------------------------------------------------- execution
 
-def _run_serial(job: Job, sweep: Sweep, todo, store, progress) -> None:
+def _run_serial(job: Job, sweep: Sweep, todo, store, progress, bar) -> None:
+    shown = _ProgressBar(len(todo)) if bar else None
     for i in todo:
         row = run_one(job, i, sweep.start_values(i))
         store.add(row)
+        if shown is not None:
+            shown.update(row["status"] == "ok")
         if row["status"] != "ok":
             progress(f"run {i} failed: {row['error']}")
 
@@ -269,17 +272,45 @@ def _client(workers, scheduler, progress):
     return Client(cluster), cluster
 
 
-def _progress_bar(futures):
-    from dask.distributed import progress as dask_progress
+class _ProgressBar:
+    """A text progress bar on stderr: runs done of the sweep's, failed, elapsed time. Dask's
+    own (``distributed.progress``) tracks a fixed set of futures given up front, which a
+    sweep that submits its runs window by window does not have."""
 
-    t = threading.Thread(target=dask_progress, args=(futures,), daemon=True,
-                         kwargs={"notebook": False, "multi": False,
-                                 "interval": PROGRESS_INTERVAL})
-    t.start()
-    return t
+    WIDTH = 30
+
+    def __init__(self, total: int):
+        self.total, self.done, self.failed = total, 0, 0
+        self.t0 = self.shown = time.monotonic()
+        self.tty = sys.stderr.isatty()
+        self.step = 0   # tenths shown (not a terminal: a line every 10 %)
+
+    def update(self, ok: bool) -> None:
+        self.done += 1
+        self.failed += not ok
+        now = time.monotonic()
+        tenth = 10 * self.done // self.total
+        if (self.tty and now - self.shown >= PROGRESS_INTERVAL) or tenth > self.step \
+                or self.done == self.total:
+            self.shown, self.step = now, tenth
+            filled = self.WIDTH * self.done // self.total
+            print(f"{chr(13) if self.tty else ''}[{'#' * filled}{' ' * (self.WIDTH - filled)}] "
+                  f"{self.done}/{self.total} runs, {self.failed} failed, {now - self.t0:.0f} s",
+                  end="" if self.tty and self.done < self.total else "\n", file=sys.stderr,
+                  flush=True)
+
+
+def _window(client) -> int:
+    """How many runs are submitted at a time: enough to keep every worker thread's queue
+    full, bounded so that the client's memory does not grow with the sweep (Dask keeps
+    about 14 KiB per future in the client: 4,000 runs submitted at once cost it 57 MiB)."""
+    threads = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
+    return max(WINDOW_MIN, WINDOW_PER_THREAD * threads)
 
 
 def _run_dask(job: Job, sweep: Sweep, todo, store, progress, workers, scheduler, bar) -> None:
+    import itertools
+
     from dask.distributed import as_completed
 
     client, cluster = _client(workers, scheduler, progress)
@@ -291,26 +322,40 @@ def _run_dask(job: Job, sweep: Sweep, todo, store, progress, workers, scheduler,
             client.wait_for_workers(1, timeout=60)
         shared = client.scatter(job, broadcast=True)
         digest = sweep.digest()
-        futures = [client.submit(run_one, shared, i, sweep.start_values(i),
-                                 key=f"crane-run-{digest}-{i}", retries=0) for i in todo]
-        by_key = {f.key: i for f, i in zip(futures, todo)}
-        thread = _progress_bar(futures) if bar else None
+        pending = iter(todo)
+
+        def submit(n: int):
+            runs = list(itertools.islice(pending, n))
+            return client.map(run_one, [shared] * len(runs), runs,
+                              [sweep.start_values(i) for i in runs],
+                              key=[f"crane-run-{digest}-{i}" for i in runs], retries=0) if runs else []
+
+        window = _window(client)
+        first = submit(window)
+        in_flight = len(first)
+        shown = _ProgressBar(len(todo)) if bar else None
         # with_results: the results come with the futures, fetched by the client's event loop
         # (not one blocking round trip per run from this thread)
-        for future, result in as_completed(futures, with_results=True, raise_errors=False):
-            i = by_key[future.key]
+        finished = as_completed(first, with_results=True, raise_errors=False)
+        del first
+        for future, result in finished:
+            i = int(future.key.rsplit("-", 1)[1])
             if future.status == "finished":
                 row = result
             else:  # the run's worker died under it (a crash in the FMU) or the task was lost
                 row = {"run": i, "status": "failed", "fmu_guid": job.guid, "worker": "",
                        "error": f"the run's worker failed: {result!r}"}
             future.release()
+            in_flight -= 1
+            if in_flight <= window // 2:   # refill in batches: one message to the scheduler each
+                more = submit(window - in_flight)
+                finished.update(more)
+                in_flight += len(more)
             store.add(row)
+            if shown is not None:
+                shown.update(row["status"] == "ok")
             if row["status"] != "ok":
                 progress(f"run {i} failed: {row['error']}")
-        futures.clear()
-        if thread is not None:
-            thread.join(timeout=5)
     finally:
         client.close()
         if cluster is not None:
@@ -352,7 +397,7 @@ def sweep_table(sweep_file, out=None, workers=None, scheduler=None, fmu=None, se
         if not todo:
             pass
         elif scheduler is None and workers == 0:
-            _run_serial(job, sw, todo, store, say)
+            _run_serial(job, sw, todo, store, say, bar)
         else:
             _run_dask(job, sw, todo, store, say, workers, scheduler, bar)
     finally:
@@ -385,7 +430,7 @@ def sweep(sweep_file, out=None, workers=None, scheduler=None, fmu=None, series=F
     serially in this process); scheduler: address of a running Dask scheduler (instead of a
     LocalCluster); fmu: FMU file (default: the project's, built if missing or stale);
     series: also write each run's time series (needs out); restart: discard the results in
-    out instead of resuming; progress: callable for messages; bar: Dask's progress bar;
+    out instead of resuming; progress: callable for messages; bar: a progress bar on stderr;
     figures: draw the figures into out/figures.
     """
     return sweep_table(sweep_file, out, workers, scheduler, fmu, series, restart, progress,
