@@ -9,11 +9,12 @@ memory over a 1,000-sample sweep.
    the wall clock and per CPU second of this process (on a shared machine the second is the
    steadier number).
 1. ``--runs`` runs of the baseline crane (case 1's middle variant, 60 s), the initial swing
-   varied a little so that every run costs the same, ``--repeat`` times: serially in this
-   process (``workers=0``), then on the sweep's own 2-worker LocalCluster
+   varied a little so that every run costs the same: serially in this process
+   (``workers=0``), then ``--repeat`` times on the sweep's own 2-worker LocalCluster
    (``crane_scenarios.local_cluster``, started and warmed up once beforehand, both workers
-   having run: start-up timed separately), both writing their rows to an output folder as
-   the command does. Every repetition is printed, with the CPU time other processes took on
+   having run: start-up timed separately) and serially again, each cluster run compared with
+   the mean of the serial runs before and after it; all write their rows to an output folder
+   as the command does. Every repetition is printed, with the CPU time other processes took on
    the machine meanwhile (from the system's CPU counters minus this process tree's: a
    benchmark on a shared machine means something only where that is near zero) and the
    load average (``--quiet-wait S``: each repetition first waits up to S s for a quiet
@@ -22,7 +23,8 @@ memory over a 1,000-sample sweep.
    run time: everything that is not a run (connecting, scattering the FMU, the gaps between
    runs on a worker, the end where one worker has finished and the other not, merging the
    table); Dask's task stream splits it into the gaps between runs, the start (sweep called
-   -> first run started) and the end (last run finished -> sweep returned).
+   -> first run started), the end (last run finished -> sweep returned) and the time one
+   worker waits at the end for the other's last run.
 2. ``--samples`` Latin hypercube samples of 10-s runs (payload, rope stiffness, rope length)
    by the command ``crane-scenarios sweep`` in a process of its own, written to Parquet as
    they finish: with ``--scheduler`` (the client alone, against the cluster above) and with
@@ -210,8 +212,8 @@ def wait_until_quiet(limit: float) -> str:
 
 def _task_stream_split(records, t_enter: float, t_return: float):
     """From Dask's task stream of one sweep: the mean gap (s) between consecutive runs on a
-    worker, the start (sweep called -> first run started) and the end (last run finished ->
-    sweep returned)."""
+    worker, the start (sweep called -> first run started), the end (last run finished ->
+    sweep returned) and how long one worker was idle at the end while another finished."""
     by_worker = {}
     for r in records:
         for s in r["startstops"]:
@@ -219,8 +221,9 @@ def _task_stream_split(records, t_enter: float, t_return: float):
                 by_worker.setdefault(r["worker"], []).append((s["start"], s["stop"]))
     gaps = [b[0] - a[1] for v in by_worker.values() for a, b in zip(sorted(v), sorted(v)[1:])]
     first = min(a for v in by_worker.values() for a, _ in v)
-    last = max(b for v in by_worker.values() for _, b in v)
-    return sum(gaps) / max(len(gaps), 1), first - t_enter, t_return - last
+    ends = [max(b for _, b in v) for v in by_worker.values()]
+    return sum(gaps) / max(len(gaps), 1), first - t_enter, t_return - max(ends), \
+        max(ends) - min(ends)
 
 
 def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
@@ -242,37 +245,54 @@ def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
     t_start = time.perf_counter() - t
     print(f"{runs} baseline runs of 60 s, {repeat} repetitions; the sweep's 2-worker LocalCluster "
           f"started and warmed up in {t_start:.2f} s")
-    ratios, overheads = [], []
-    for k in range(repeat):
-        out_serial, out_par = tmp / f"serial-{k}", tmp / f"cluster-{k}"
-        if quiet_wait:
-            print(f"  #{k + 1}: {wait_until_quiet(quiet_wait)}")
-        with OthersCPU() as quiet_s:
+    def serial(k):
+        out = tmp / f"serial-{k}"
+        with OthersCPU() as quiet:
             t = time.perf_counter()
-            serial = sweep(grid, workers=0, fmu=fmu, out=out_serial, figures=False)
-            t_serial = time.perf_counter() - t
-        with OthersCPU() as quiet_p, get_task_stream(observer) as stream:
+            df = sweep(grid, workers=0, fmu=fmu, out=out, figures=False)
+            wall = time.perf_counter() - t
+        shutil.rmtree(out)
+        print(f"  serial    {wall:5.2f} s ({df['wall_time'].mean():.3f} s per run, "
+              f"{df['cpu_time'].mean():.3f} s CPU) [{quiet}]")
+        return wall, df
+
+    # serial, cluster, serial, cluster, ..., serial: each cluster run against the mean of the
+    # serial runs before and after it, so that a drift of the machine's speed (seen here: the
+    # same serial run 0.35-0.44 s of CPU per run within minutes, the machine otherwise idle)
+    # cancels to first order
+    if quiet_wait:
+        print(f"  {wait_until_quiet(quiet_wait)}")
+    before, first = serial(0)
+    ratios, overheads = [], []
+    for k in range(1, repeat + 1):
+        if quiet_wait:
+            print(f"  {wait_until_quiet(quiet_wait)}")
+        out_par = tmp / f"cluster-{k}"
+        with OthersCPU() as quiet, get_task_stream(observer) as stream:
             t_enter = time.time()
             t = time.perf_counter()
             par = sweep(grid, scheduler=cluster.scheduler_address, fmu=fmu, out=out_par,
                         figures=False)
             t_par = time.perf_counter() - t
             t_return = time.time()
-        gap, head, tail = _task_stream_split(stream.data, t_enter, t_return)
+        shutil.rmtree(out_par)
+        gap, head, tail, idle = _task_stream_split(stream.data, t_enter, t_return)
         mean_run = par["wall_time"].mean()
         overhead = (t_par * 2 - par["wall_time"].sum()) / len(par)
+        print(f"  #{k} cluster {t_par:5.2f} s ({mean_run:.3f} s per run on a worker, "
+              f"{par['cpu_time'].mean():.3f} s CPU) [{quiet}]")
+        after, df = serial(k)
+        t_serial = (before + after) / 2
         ratios.append(t_serial / t_par)
         overheads.append(overhead / mean_run)
-        same = serial[list(METRICS)].equals(par[list(METRICS)])
-        print(f"  #{k + 1} serial {t_serial:5.2f} s ({serial['wall_time'].mean():.3f} s per run, "
-              f"{serial['cpu_time'].mean():.3f} s CPU) [{quiet_s}]")
-        print(f"     cluster {t_par:5.2f} s ({mean_run:.3f} s per run on a worker, "
-              f"{par['cpu_time'].mean():.3f} s CPU) [{quiet_p}]")
-        print(f"     speed-up {t_serial / t_par:.2f}x ({t_serial / (t_par + t_start):.2f}x with the "
-              f"start-up); overhead {overhead * 1e3:.1f} ms per run = {100 * overhead / mean_run:.1f} % "
-              f"of a run (gaps between runs {gap * 1e3:.1f} ms, start {head * 1e3:.0f} ms, "
-              f"end {tail * 1e3:.0f} ms); metrics identical: {same}")
-        shutil.rmtree(out_serial), shutil.rmtree(out_par)
+        same = first[list(METRICS)].equals(par[list(METRICS)])
+        print(f"     speed-up {t_serial / t_par:.2f}x against the mean serial time {t_serial:.2f} s "
+              f"({t_serial / (t_par + t_start):.2f}x with the start-up); overhead "
+              f"{overhead * 1e3:.1f} ms per run = {100 * overhead / mean_run:.1f} % of a run "
+              f"(gaps between runs {gap * 1e3:.1f} ms, start {head * 1e3:.0f} ms, end "
+              f"{tail * 1e3:.0f} ms, a worker idle at the end {idle * 1e3:.0f} ms); metrics "
+              f"identical: {same}")
+        before = after
     print(f"  every repetition: speed-up {', '.join(f'{r:.2f}' for r in ratios)}x; overhead "
           f"{', '.join(f'{100 * o:.1f}' for o in overheads)} % of a run")
     observer.close()
