@@ -20,11 +20,15 @@ memory over a 1,000-sample sweep.
    load average (``--quiet-wait S``: each repetition first waits up to S s for a quiet
    machine). Speed-up = serial / cluster wall time. Scheduling overhead per run =
    (cluster wall time x workers - sum of the runs' own wall times) / runs, against the mean
-   run time: everything that is not a run (connecting, scattering the FMU, the gaps between
-   runs on a worker, the end where one worker has finished and the other not, merging the
-   table); Dask's task stream splits it into the gaps between runs, the start (sweep called
-   -> first run started), the end (last run finished -> sweep returned) and the time one
-   worker waits at the end for the other's last run.
+   run time: everything that is not a run (loading the sweep file, connecting, scattering
+   the FMU, the gaps between runs on a worker, the end where one worker has finished and the
+   other not, merging the table; the serial sweep's own time outside its runs is printed
+   with it). Dask's task stream splits it into the gaps between runs, the start (sweep
+   called -> first run started), the end (last run finished -> sweep returned) and the time
+   one worker waits at the end for the other's last run. After each repetition, a control
+   without Dask: 12 of these runs in one plain process, in two plain processes at once, and
+   in one again: how much slower a run gets when both cores run one, the machine's own
+   ceiling for any 2-worker speed-up.
 2. ``--samples`` Latin hypercube samples of 10-s runs (payload, rope stiffness, rope length)
    by the command ``crane-scenarios sweep`` in a process of its own, written to Parquet as
    they finish: with ``--scheduler`` (the client alone, against the cluster above) and with
@@ -226,6 +230,38 @@ def _task_stream_split(records, t_enter: float, t_return: float):
         max(ends) - min(ends)
 
 
+# one plain process running runs serially; prints its mean time per run after the first
+# (which unpacks and instantiates the FMU)
+PLAIN = ("import sys, crane_scenarios; "
+         "df = crane_scenarios.sweep(sys.argv[1], workers=0, fmu=sys.argv[2]); "
+         "print(df['wall_time'].iloc[1:].mean())")
+
+
+def plain_processes(grid: Path, fmu, n: int) -> list[float]:
+    """Mean time per run (s) of each of ``n`` plain processes (no Dask) started together,
+    each running the sweep serially."""
+    procs = [subprocess.Popen([sys.executable, "-c", PLAIN, str(grid), str(fmu)],
+                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+             for _ in range(n)]
+    return [float(p.communicate()[0]) for p in procs]
+
+
+def machine_ceiling(fmu, tmp: Path) -> float:
+    """The machine's own limit on two workers: 12 runs in one plain process, in two at once
+    and in one again; returns 2 / (slow-down of a run when two run at once)."""
+    grid = baseline_grid(tmp, 12)
+    alone = plain_processes(grid, fmu, 1)
+    with OthersCPU() as quiet:
+        both = plain_processes(grid, fmu, 2)
+    alone += plain_processes(grid, fmu, 1)
+    slower = sum(both) / len(both) / (sum(alone) / len(alone))
+    print(f"  control, no Dask: a run in one plain process alone {alone[0]:.3f} s, "
+          f"{alone[1]:.3f} s; in two at once {both[0]:.3f} s, {both[1]:.3f} s: "
+          f"{100 * (slower - 1):+.1f} %, so two workers could be at most {2 / slower:.2f}x "
+          f"faster [{quiet}]")
+    return 2 / slower
+
+
 def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
     """Part 1; returns the running cluster (for part 2)."""
     from dask.distributed import Client, get_task_stream
@@ -253,7 +289,8 @@ def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
             wall = time.perf_counter() - t
         shutil.rmtree(out)
         print(f"  serial    {wall:5.2f} s ({df['wall_time'].mean():.3f} s per run, "
-              f"{df['cpu_time'].mean():.3f} s CPU) [{quiet}]")
+              f"{df['cpu_time'].mean():.3f} s CPU; {1e3 * (wall - df['wall_time'].sum()):.0f} ms "
+              f"not in a run) [{quiet}]")
         return wall, df
 
     # serial, cluster, serial, cluster, ..., serial: each cluster run against the mean of the
@@ -263,7 +300,7 @@ def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
     if quiet_wait:
         print(f"  {wait_until_quiet(quiet_wait)}")
     before, first = serial(0)
-    ratios, overheads = [], []
+    ratios, overheads, ceilings = [], [], []
     for k in range(1, repeat + 1):
         if quiet_wait:
             print(f"  {wait_until_quiet(quiet_wait)}")
@@ -293,8 +330,10 @@ def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
               f"{tail * 1e3:.0f} ms, a worker idle at the end {idle * 1e3:.0f} ms); metrics "
               f"identical: {same}")
         before = after
+        ceilings.append(machine_ceiling(fmu, tmp))
     print(f"  every repetition: speed-up {', '.join(f'{r:.2f}' for r in ratios)}x; overhead "
-          f"{', '.join(f'{100 * o:.1f}' for o in overheads)} % of a run")
+          f"{', '.join(f'{100 * o:.1f}' for o in overheads)} % of a run; the machine's ceiling "
+          f"{', '.join(f'{c:.2f}' for c in ceilings)}x")
     observer.close()
     return cluster
 

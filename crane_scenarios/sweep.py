@@ -10,6 +10,8 @@ executing worker and the FMU's GUID. Execution:
   one run after the other (no Dask).
 - The FMU is read once here and scattered to every worker inside the :class:`Job`; each
   worker instantiates it once and resets it between runs (``sweep_run.py``).
+- The runs go to Dask in a window (:func:`_window`), refilled as they finish, so that the
+  client holds a bounded number of futures however many runs the sweep has.
 
 With an output folder the rows go to Parquet as runs finish (small part files, merged into
 ``results.parquet`` at the end), so the client's memory stays flat and an interrupted sweep
