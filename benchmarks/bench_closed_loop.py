@@ -24,8 +24,8 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from crane_scenarios import closed_loop  # noqa: E402
-from crane_scenarios.closed_loop_scenarios import ensure_fmus  # noqa: E402
+from crane_scenarios.closed_loop import master as closed_loop  # noqa: E402
+from crane_scenarios.common.fmus import ensure_fmus  # noqa: E402
 
 DURATION, STEP = 45.0, 0.01
 START = {"mode": 1, "target.y": 6.0, "target.x": 4.0}

@@ -10,8 +10,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from crane import CraneModel, Parameters, native, simulate
-from crane.native import config
+from crane import CraneModel, Parameters, native_build, simulate, toolchain
+from crane import native_config as config
 from crane.profiles import AdamsSteps, Trapezoid, step_accelerations
 
 TRAVEL = Parameters(theta_x1=0.05, theta_x2=0.05)
@@ -38,9 +38,9 @@ def evaluation_cost(N, M, count=100_000):
     with tempfile.TemporaryDirectory() as tmp:
         config.write(tmp)
         exe = Path(tmp) / "eval_timer"
-        subprocess.run(["cc", *native.CFLAGS_PORTABLE, "-I", tmp, "-I", str(native.HERE),
-                        "-o", str(exe), str(Path(__file__).with_name("eval_timer.c")),
-                        *map(str, native.CORE_SOURCES), "-lm"], check=True)
+        toolchain.compile_executable(native_build.host_target(),
+                                     [Path(__file__).with_name("eval_timer.c"), *native_build.CORE_SOURCES],
+                                     [tmp, native_build.CORE_DIR], exe, native_build.CFLAGS_PORTABLE)
         out = subprocess.run([str(exe), str(N), str(M), str(count)], check=True,
                              capture_output=True, text=True).stdout
     return float(out) * 1e-6

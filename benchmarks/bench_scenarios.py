@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "fmu_src"), str(ROOT)]
                                         + [x for x in env.get("PYTHONPATH", "").split(os.pathsep) if x])
     sys.path[:0] = [str(ROOT / "fmu_src"), str(ROOT)]
-    from crane_scenarios.runner import ensure_fmu
+    from crane_scenarios.common.fmus import ensure_fmu
 
     t = time.perf_counter()
     fmu = ensure_fmu(progress=lambda msg: print(msg, flush=True))

@@ -35,8 +35,8 @@ for p in (ROOT, ROOT / "fmu_src", ROOT / "tests"):
 
 import build_fmu  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
-from fmu_build.standalone import FMI2_FILENAME  # noqa: E402
-from standalone_support import (DT, GIRDER_TRAVEL, compile_linux_host, direct_solve,  # noqa: E402
+from crane_build.standalone import FMI2_FILENAME  # noqa: E402
+from support.standalone import (DT, GIRDER_TRAVEL, compile_linux_host, direct_solve,  # noqa: E402
                                 host_arguments, max_error, parse_host, step_inputs, write_inputs)
 
 T_END = 60.0

@@ -179,9 +179,9 @@ def client_memory(cmd, out: Path, every=0.1):
 
 def industrial(fmu) -> None:
     from crane import Parameters, simulate
-    from crane_scenarios import runner
-    from crane_scenarios.drives import accelerations
-    from crane_scenarios.scenario import load
+    from crane_scenarios.paper import runner
+    from crane_scenarios.common.drives import accelerations
+    from crane_scenarios.common.scenario import load
 
     s = load(ROOT / "scenarios" / "industrial.toml")
     print(f"industrial crane, {s.duration:g} s per run (best of 3)")
@@ -267,7 +267,7 @@ def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
     from dask.distributed import Client, get_task_stream
 
     from crane_scenarios import local_cluster, sweep
-    from crane_scenarios.sweep_metrics import METRICS
+    from crane_scenarios.sweeps.metrics import METRICS
 
     grid = baseline_grid(tmp, runs)
     sweep(grid, workers=0, fmu=fmu)   # warm-up: imports, FMU unpacked in this process
@@ -364,7 +364,7 @@ def memory(fmu, n: int, tmp: Path, cluster) -> None:
 
 
 def main(argv=None) -> int:
-    from crane_scenarios.runner import ensure_fmu
+    from crane_scenarios.common.fmus import ensure_fmu
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=24)

@@ -15,15 +15,17 @@ from pathlib import Path
 import pytest
 from fmpy import extract, read_model_description
 
-import build_fmu
+from support import ROOT
+
+CRANE_FMU = "ElasticDualTrolleyCrane.fmu"
 
 
 @pytest.fixture(scope="session")
 def built_fmus(tmp_path_factory) -> Path:
     """The output folder of one ``python build_fmu.py --out DIR`` run."""
     out = tmp_path_factory.mktemp("built_fmus")
-    proc = subprocess.run([sys.executable, str(build_fmu.ROOT / "build_fmu.py"), "--out", str(out)],
-                          cwd=str(build_fmu.ROOT), capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--out", str(out)],
+                          cwd=str(ROOT), capture_output=True, text=True)
     if proc.returncode != 0:
         pytest.fail(f"python build_fmu.py --out {out} failed (exit {proc.returncode}):\n"
                     f"{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}", pytrace=False)
@@ -43,7 +45,7 @@ def _built(built_fmus: Path, relative: str) -> Path:
 @pytest.fixture(scope="session")
 def crane_fmu(built_fmus) -> Path:
     """ElasticDualTrolleyCrane.fmu: the pythonfmu co-simulation FMU."""
-    return _built(built_fmus, build_fmu.FMU_FILENAME)
+    return _built(built_fmus, CRANE_FMU)
 
 
 @pytest.fixture(scope="session")
@@ -67,7 +69,7 @@ def controller_fmu(built_fmus) -> Path:
 @pytest.fixture(scope="session")
 def standalone_fmu(built_fmus) -> Path:
     """standalone/ElasticDualTrolleyCrane.fmu: the C core behind FMI 2.0, no Python."""
-    from fmu_build.standalone import FMI2_FILENAME
+    from crane_build.standalone import FMI2_FILENAME
 
     return _built(built_fmus, FMI2_FILENAME)
 
@@ -75,7 +77,7 @@ def standalone_fmu(built_fmus) -> Path:
 @pytest.fixture(scope="session")
 def fmi3_fmu(built_fmus) -> Path:
     """standalone/ElasticDualTrolleyCrane-fmi3.fmu: the C core behind FMI 3.0."""
-    from fmu_build.standalone import FMI3_FILENAME
+    from crane_build.standalone import FMI3_FILENAME
 
     return _built(built_fmus, FMI3_FILENAME)
 
@@ -83,8 +85,8 @@ def fmi3_fmu(built_fmus) -> Path:
 @pytest.fixture(scope="session")
 def wine(tmp_path_factory):
     """Debian's wine64 with a prefix of its own, for the Windows binaries' tests; skips (or,
-    under CI, fails) where wine is not installed (standalone_support.Wine)."""
-    from standalone_support import Wine
+    under CI, fails) where wine is not installed (support.standalone.Wine)."""
+    from support.standalone import Wine
 
     w = Wine(tmp_path_factory.mktemp("wineprefix"))
     yield w

@@ -1,0 +1,2 @@
+"""What every study shares: scenario files and drive profiles, the FMUs to run, staged
+output folders, signal analysis."""

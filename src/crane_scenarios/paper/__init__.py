@@ -1,0 +1,1 @@
+"""The paper's scenarios: scenario runs through the FMU, metrics, findings, figures, report."""

@@ -1,0 +1,138 @@
+"""The step budget, the range warnings and the value calls of the FMU, in fmpy and a C host.
+
+A crane that once hung importers (rope1.l = 0.0297 m, rope.zeta = 0.98,
+rope.modes = 4: its damped axial modes reach |eigenvalue| 2.6e8 1/s) with the explicit method
+forced (solver.method = 1): the first doStep fails with fmi2Error within the default budget
+of solver.maxSteps = 10,000 internal steps, its message names the mode, and the instance
+keeps its state. With the automatic choice the same crane runs.
+"""
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy import instantiate_fmu
+from fmpy.fmi1 import FMICallException
+
+import crane
+from support.fmi import route_fmi2_log
+from test_c_host import HOST_SRC, run_host
+from support.cranes import with_strain
+
+FMI2_WARNING, FMI2_ERROR = 1, 3
+IN_VR = [i.vr for i in crane.INPUTS]
+OUT_VR = [o.vr for o in crane.OUTPUTS]
+ROPE_03 = {"rope1.l": 0.0297, "rope.zeta": 0.98, "rope.modes": 4}
+LOG: list[tuple[int, str]] = []   # (status, message)
+
+
+@pytest.fixture(autouse=True)
+def fmpy_log():
+    route_fmi2_log(LOG)
+
+
+def initialized(md, unzipped, values):
+    slave = instantiate_fmu(str(unzipped), md, debug_logging=True)
+    by_name = {v.name: v for v in md.modelVariables}
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    for name, value in values.items():
+        v = by_name[name]
+        if v.type == "Integer":
+            slave.setInteger([v.valueReference], [int(value)])
+        else:
+            slave.setReal([v.valueReference], [float(value)])
+    slave.exitInitializationMode()
+    return slave
+
+
+def test_budget_fails_in_fmpy_and_keeps_the_state(crane_md, crane_unzipped):
+    slave = initialized(crane_md, crane_unzipped, {**ROPE_03, "solver.method": 1})
+    slave.setReal(IN_VR, [0.01, 0.0, 0.0])
+    before = slave.getReal(OUT_VR)
+    saved = slave.serializeFMUstate(slave.getFMUstate())
+    with pytest.raises(FMICallException) as info:
+        slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    assert info.value.status == FMI2_ERROR
+    errors = [m for s, m in LOG if s == FMI2_ERROR]
+    assert errors and "rope 1 axial mode 4" in errors[-1] and "solver.maxSteps" in errors[-1], errors
+    assert slave.getReal(OUT_VR) == before
+    assert slave.serializeFMUstate(slave.getFMUstate()) == saved
+    slave.terminate()
+    slave.freeInstance()
+    slave = initialized(crane_md, crane_unzipped, ROPE_03)       # the automatic choice runs
+    for k in range(100):
+        slave.setReal(IN_VR, [0.01, 0.0, 0.0])
+        slave.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
+    assert np.all(np.isfinite(slave.getReal(OUT_VR)))
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_range_warning_is_fmi2Warning(crane_md, crane_unzipped):
+    p = with_strain(0.1)
+    slave = initialized(crane_md, crane_unzipped, {"rope1.EA": p.EA1})
+    warnings = [m for s, m in LOG if s == FMI2_WARNING]
+    assert any("rope 1's static strain" in m and "rope1.EA" in m for m in warnings), LOG
+    assert not [m for s, m in LOG if s == FMI2_ERROR]
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_budget_fails_in_a_c_host_and_the_other_instance_goes_on(crane_unzipped, tmp_path):
+    host = tmp_path / "fmi2_host"
+    subprocess.run(["gcc", "-O2", "-Wall", "-o", str(host), str(HOST_SRC), "-ldl"], check=True)
+    sets = [a for name, value in {**ROPE_03, "solver.method": 1}.items()
+            for a in ("--set", f"{name}={value}")]
+    proc = run_host(host, crane_unzipped, tmp_path / "home", "--stop", "0.1", "--instances", "2",
+                    *sets, "--tolerate-errors", timeout=120)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "STEP_STATUS 1 0 fmi2Error" in proc.stdout, proc.stdout[-2000:]
+    assert "rope 1 axial mode 4" in proc.stderr and "solver.maxSteps" in proc.stderr
+    assert "DONE" in proc.stdout
+    rows = [line for line in proc.stdout.splitlines() if line.startswith("2,")]
+    assert len(rows) == 11          # instance 2, at the defaults, ran to the end
+
+
+def test_set_real_is_all_or_nothing(crane_md, crane_unzipped):
+    slave = instantiate_fmu(str(crane_unzipped), crane_md, debug_logging=True)
+    by_name = {v.name: v.valueReference for v in crane_md.modelVariables}
+    good = [by_name["girder.L"], by_name["cargo.m"]]
+    with pytest.raises(FMICallException):
+        slave.setReal(good + [10**6], [12.0, 2.0, 1.0])
+    assert "value reference 1000000" in LOG[-1][1]
+    with pytest.raises(FMICallException):
+        slave.setReal(good + [by_name["cargo.z"]], [12.0, 2.0, 1.0])   # an output
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    assert slave.getReal(good) == [10.5, 1.05]           # the start values: nothing was set
+    slave.exitInitializationMode()
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_outputs_before_initialization_fail_then_are_the_initial_ones(crane_md, crane_unzipped):
+    slave = instantiate_fmu(str(crane_unzipped), crane_md, debug_logging=True)
+    with pytest.raises(FMICallException):
+        slave.getReal(OUT_VR[:1])
+    assert "has no value before fmi2EnterInitializationMode" in LOG[-1][1]
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    initial = slave.getReal(OUT_VR)
+    slave.exitInitializationMode()
+    model = crane.CraneModel(crane.Parameters())
+    assert initial == list(model.outputs())
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_girder_position_does_not_enter_the_dynamics():
+    """girder.y0 shifts girder.y and cargo.y and nothing else, bit for bit."""
+    from crane.profiles import Trapezoid, step_accelerations
+    accel = step_accelerations(0.01, girder=Trapezoid(0.133, 0, 1, 2, 3))
+    runs = [crane.simulate(crane.Parameters(Y0=y0, theta_x1=0.05, theta_x2=0.05), 3.0, 0.01, accel)
+            for y0 in (0.0, 1e6)]
+    for name in crane.OUTPUT_NAMES:
+        if name in ("girder.y", "cargo.y"):
+            np.testing.assert_allclose(runs[1][name] - 1e6, runs[0][name], rtol=0, atol=1e-9)
+        else:
+            assert np.array_equal(runs[0][name], runs[1][name]), name
