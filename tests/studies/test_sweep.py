@@ -461,3 +461,24 @@ def test_metric_periods_are_the_linear_modes_of_the_industrial_crane():
     assert m["bounce_period"] == pytest.approx(bounce, rel=1e-3)  # measured 1e-7
     assert np.isnan(m["swing_period"])   # the ropes hang straight: no swing to measure
     assert m["swing1_residual"] == m["swing1_max"]   # no drive: at rest from t = 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("length", [8.0, 12.0])
+def test_swing_period_of_a_driven_run_is_the_linearizations(length):
+    """A sweep run that drives the girder (a trapezoid move of 15 s, then free): the swing
+    period, measured after the drives stop, is crane.linearize's swing mode along y to 1e-3
+    (the whole run's spectral peak, driven phase included, was 0.4-1.1 % off)."""
+    from crane import linearize, simulate
+    from crane.profiles import Trapezoid, step_accelerations
+    from crane_scenarios.sweeps import metrics as sweep_metrics
+
+    s = load(INDUSTRIAL)
+    p = Parameters.from_fmi(s.variants[1].start_values).replace(l1=length, l2=length)
+    swing, _ = _mode_periods(p)             # which mode is the swing along y
+    omega = linearize(p).omega
+    swing = 2 * np.pi / omega[np.argmin(np.abs(omega - 2 * np.pi / swing))]   # crane.linearize's
+    drive = step_accelerations(0.01, girder=Trapezoid(0.5, 0.0, 5.0, 10.0, 15.0))
+    r = simulate(p, 15.0 + 6 * swing, 0.01, drive)
+    m = sweep_metrics.measure(r, 15.0, True)
+    assert m["swing_period"] == pytest.approx(swing, rel=1e-3)

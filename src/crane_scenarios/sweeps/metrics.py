@@ -4,8 +4,11 @@ The swing of a rope is its angle from the vertical, acos(cos thetaX cos thetaY) 
 direction is e = (sin thetaX cos thetaY, sin thetaY, cos thetaX cos thetaY), README "The
 model"). "Residual" is the largest value after every drive has come to rest (NaN if the run
 ends before). Girder deflections are the largest magnitude among mid-span and the points
-under the two trolleys. The swing period is the highest spectral peak of rope 1's angle in
-the plane it swings most in (thetaX or thetaY, by peak-to-peak); the bounce period the
+under the two trolleys. The swing period is measured where the swing is free, after every
+drive has come to rest: a sine fit (the paper analysis' estimator, ``analysis.sine_fit``)
+of rope 1's angle in the plane it swings most in there (thetaX or thetaY, by
+peak-to-peak), NaN if the run leaves less than two periods of free swing (a driven swing's
+spectrum mixes the drive's own frequencies into the peak); the bounce period the
 highest spectral peak of rope 1's tension above 2.5 times the swing frequency (NaN for the
 swing period if rope 1 does not swing, and then any frequency for the bounce) (the swing
 itself varies the tension at twice its frequency), NaN for a rigid crane (no girder and no
@@ -21,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..common.analysis import spectrum
+from ..common.analysis import sine_fit, spectrum
 
 # name -> (unit, description)
 METRICS = {
@@ -33,12 +36,25 @@ METRICS = {
     "girder_v_max": ("m", "largest horizontal girder deflection |v| (mid-span, under the trolleys)"),
     "tension_max": ("N", "largest rope tension at a trolley, either rope"),
     "pitch_max": ("rad", "largest cargo pitch |pitch|"),
-    "swing_period": ("s", "dominant swing period of rope 1"),
+    "swing_period": ("s", "swing period of rope 1 after the drives have stopped"),
     "bounce_period": ("s", "dominant vertical (bounce) period: rope 1's tension"),
     "constraint_residual_max": ("m", "largest lug-distance constraint residual | |p2 - p1| - d |"),
 }
 BOUNCE_ABOVE_SWING = 2.5
 NO_SWING = 1e-9   # rad, peak-to-peak: below it the swing period is NaN
+FREE_PERIODS = 2.0   # periods of free swing the swing period needs
+
+
+def free_swing_period(t, angle) -> float:
+    """Period (s) of a free swing: a sine fit of angle(t) (rad) started from its spectral
+    peak; NaN if the record holds less than FREE_PERIODS periods or no swing."""
+    if len(t) < 8 or np.ptp(angle) <= NO_SWING:
+        return float("nan")
+    guess = peak_period(t, angle)
+    if not np.isfinite(guess) or t[-1] - t[0] < FREE_PERIODS * guess:
+        return float("nan")
+    period, _, _ = sine_fit(t, angle, guess)
+    return period
 
 
 def swing(result, rope: int) -> np.ndarray:
@@ -81,9 +97,8 @@ def measure(result, t_rest: float, elastic: bool) -> dict:
     out["girder_v_max"] = _max_abs(result, ("girder.vMid", "girder.v1", "girder.v2"))
     out["tension_max"] = float(max(result["rope1.tension"].max(), result["rope2.tension"].max()))
     out["pitch_max"] = _max_abs(result, ("cargo.pitch",))
-    ax = max(("thetaX", "thetaY"), key=lambda a: np.ptp(result[f"rope1.{a}"]))
-    angle = result[f"rope1.{ax}"]
-    period = peak_period(t, angle) if np.ptp(angle) > NO_SWING else float("nan")
+    ax = max(("thetaX", "thetaY"), key=lambda a: np.ptp(result[f"rope1.{a}"][rest]) if rest.any() else 0)
+    period = free_swing_period(t[rest], result[f"rope1.{ax}"][rest])
     out["swing_period"] = period
     if elastic:
         f_min = BOUNCE_ABOVE_SWING / period if np.isfinite(period) else 0.0
