@@ -91,3 +91,15 @@ def wine(tmp_path_factory):
     w = Wine(tmp_path_factory.mktemp("wineprefix"))
     yield w
     w.stop()
+
+
+def pytest_collection_modifyitems(config, items):
+    """Markers from what a test needs: the FMU build makes it slow (the build alone takes
+    a minute or more), wine makes it a wine test. ``pytest -m "not slow"`` runs the rest in
+    seconds."""
+    for item in items:
+        needs = set(getattr(item, "fixturenames", ()))
+        if "wine" in needs:
+            item.add_marker(pytest.mark.wine)
+        if needs & {"built_fmus", "wine"}:
+            item.add_marker(pytest.mark.slow)

@@ -4,7 +4,7 @@
  * of the standalone FMU, the tests.
  *
  * crane_config.h is generated at build time from the variable tables of the Python package
- * (crane/parameters.py, crane/outputs.py): the parameter, input and output indices
+ * (crane/variables.py): the parameter, input and output indices
  * (CRANE_PAR_*, CRANE_IN_*, CRANE_OUT_*), their value references, names, units, ranges and
  * start values. Nothing here restates them.
  *
@@ -82,8 +82,10 @@ int crane_free_equilibrium(const crane_model *m, double *q, double *lambda, cran
 /* the integration method (1 explicit, 2 stiff), the highest eigenfrequency (rad/s) at the
  * undeformed state, and the coordinate its mode moves most (-1: unknown) */
 void crane_solver_info(const crane_model *m, double *info);
-/* evaluations, accepted steps, rejected steps, next step size (s) */
-void crane_stats(const crane_state *s, double *stats);   /* 7 numbers (crane.c) */
+/* the integrator's counters since initialization, 7 numbers: evaluations of q'', accepted
+ * steps, rejected steps, the next step size (s), and the stiff method's Jacobians, LU
+ * decompositions and linear solves */
+void crane_stats(const crane_state *s, double *stats);
 /* mass matrix (n x n), generalized force, constraint gradient and value at a state */
 int crane_equations(const crane_model *m, const double *pos, const double *vel,
                     const double *acc, const double *q, const double *qd, double *Mm,

@@ -37,7 +37,7 @@ static int bad_parameter(crane_message *msg, const double *par, int i, const cha
                       v->name, value, allowed);
 }
 
-/* the declared range of parameter i (crane/parameters.py), e.g. "in [0.1, 1000] m" */
+/* the declared range of parameter i (crane/variables.py), e.g. "in [0.1, 1000] m" */
 static int check_declared(const double *par, int i, crane_message *msg)
 {
     const crane_variable *v = &CRANE_PARAMETERS[i];

@@ -1,7 +1,7 @@
 """Elastic dual-trolley overhead crane (Yao et al. 2021): the model, a client of its C core.
 
 Parameters (SI) -> prepared equations -> CraneModel (state in time) -> outputs; the physics
-and numerics are the C core's (``native/crane.h``), shared with the standalone FMUs.
+and numerics are the C core's (``fmu_src/core/crane.h``), shared with the standalone FMUs.
 """
 from .drives import drive_range, drive_states
 from .model import CraneModel, Equations, InputError, RangeWarning, SolverError

@@ -1,4 +1,4 @@
-"""One crane in time, from Python: a thin client of the C core (``native/crane.h``).
+"""One crane in time, from Python: a thin client of the C core (``fmu_src/core/crane.h``).
 
 The prepared equations and the state live in C memory; a saved state is the state's bytes,
 and restoring it continues bit for bit. Checks, messages and numerics are the core's.

@@ -1,7 +1,7 @@
 /*
  * A minimal FMI 2.0 co-simulation host in plain C, with no Python in it: what OMSimulator,
  * the FMI compliance checker or any C/C++ simulation tool does with an FMU, reduced to the
- * calls that matter.  Used by tests/test_c_host.py.
+ * calls that matter.  Used by tests/support/fmi2_host.py.
  *
  *   fmi2_host [options] FMU_OR_FOLDER
  *     FMU_OR_FOLDER        an extracted FMU folder, or an .fmu file (unpacked with unzip)

@@ -45,7 +45,7 @@ DT = 0.01
 
 @pytest.fixture(autouse=True)
 def fmpy_log():
-    """fmpy's log (tests/fmi_support.py), cleared for each test."""
+    """fmpy's log (tests/support/fmi.py), cleared for each test."""
     return route_fmi2_log()
 
 

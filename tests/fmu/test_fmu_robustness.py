@@ -6,7 +6,7 @@ forced (solver.method = 1): the first doStep fails with fmi2Error within the def
 of solver.maxSteps = 10,000 internal steps, its message names the mode, and the instance
 keeps its state. With the automatic choice the same crane runs.
 """
-import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +15,7 @@ from fmpy.fmi1 import FMICallException
 
 import crane
 from support.fmi import route_fmi2_log
-from test_c_host import HOST_SRC, run_host
+from support.fmi2_host import compile_host, run_host
 from support.cranes import with_strain
 
 FMI2_WARNING, FMI2_ERROR = 1, 3
@@ -78,9 +78,13 @@ def test_range_warning_is_fmi2Warning(crane_md, crane_unzipped):
     slave.freeInstance()
 
 
-def test_budget_fails_in_a_c_host_and_the_other_instance_goes_on(crane_unzipped, tmp_path):
-    host = tmp_path / "fmi2_host"
-    subprocess.run(["gcc", "-O2", "-Wall", "-o", str(host), str(HOST_SRC), "-ldl"], check=True)
+def test_budget_fails_in_a_c_host_and_the_other_instance_goes_on(standalone_fmu, tmp_path):
+    """The standalone FMU (pythonfmu's binary does not load in a C host) in the plain FMI 2.0
+    host: one instance over its step budget fails with the message, the other runs on."""
+    from fmpy import extract
+
+    host = compile_host(tmp_path / "fmi2_host")
+    crane_unzipped = Path(extract(str(standalone_fmu), str(tmp_path / "fmu")))
     sets = [a for name, value in {**ROPE_03, "solver.method": 1}.items()
             for a in ("--set", f"{name}={value}")]
     proc = run_host(host, crane_unzipped, tmp_path / "home", "--stop", "0.1", "--instances", "2",

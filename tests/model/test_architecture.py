@@ -156,7 +156,7 @@ def test_builds_and_imports_with_no_c_compiler_on_path(tmp_path):
     env = {"PATH": str(bare), "HOME": str(tmp_path), "XDG_CACHE_HOME": str(tmp_path / "cache"),
            "ZIG_GLOBAL_CACHE_DIR": os.environ.get("ZIG_GLOBAL_CACHE_DIR",
                                                   str(Path.home() / ".cache" / "zig"))}
-    wheel = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+    wheel = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
                             "-q", "-w", str(tmp_path / "wheel"), str(ROOT)],
                            env=env, capture_output=True, text=True, timeout=300)
     assert wheel.returncode == 0, wheel.stdout + wheel.stderr

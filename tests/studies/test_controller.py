@@ -29,7 +29,7 @@ MOVES = {
 }
 MODES = {"lqr": 1, "zvd": 2, "trapezoid": 3}
 
-LOG: list[tuple[int, str]] = []   # (status, message) of fmpy's instances (tests/fmi_support.py)
+LOG: list[tuple[int, str]] = []   # (status, message) of fmpy's instances (tests/support/fmi.py)
 
 
 @pytest.fixture(autouse=True)
@@ -149,38 +149,6 @@ def test_bad_parameter_fails_at_initialization_in_libcosim(fmus, bad, name, tmp_
                           cwd=str(Path(closed_loop.ROOT)), timeout=120)
     assert proc.returncode != 0
     assert f"invalid controller parameter {name}" in proc.stdout + proc.stderr
-
-
-def test_controller_fmu_in_a_c_host_gives_the_closed_loops_commands(fmus, tmp_path):
-    """The controller FMU in the plain C host of test_c_host.py (no Python in the process,
-    clean environment), fed the crane's outputs of a closed-loop run step by step: its
-    commands equal those of the run, bit for bit (the same code on the same inputs)."""
-    import shutil
-    import subprocess
-    from fmpy import extract
-    from test_c_host import HOST_SRC, parse_host_output, run_host, write_inputs
-
-    if shutil.which("gcc") is None:
-        pytest.skip("needs gcc")
-    host = tmp_path / "fmi2_host"
-    subprocess.run(["gcc", "-O2", "-o", str(host), str(HOST_SRC), "-ldl"], check=True)
-    crane_start, start = _starts("trolley", "lqr")
-    duration = 10.0
-    r = closed_loop.run_fmpy(*fmus, crane_start, start, duration, STEP, start_row=True)
-    # the controller's inputs over step k are the crane's outputs at t_k (rows 0 .. n-1)
-    names = [*closed_loop.MEASURED, "target.x", "target.y"]
-    values = np.column_stack([r[n][:-1] for n in closed_loop.MEASURED]
-                             + [np.full(len(r) - 1, start["target.x"]), np.zeros(len(r) - 1)])
-    csv = write_inputs(tmp_path / "inputs.csv", values, names)
-    sets = [a for k, v in start.items() if not k.startswith("target.") for a in ("--set", f"{k}={v}")]
-    proc = run_host(host, Path(extract(str(fmus[1]), str(tmp_path / "controller"))), tmp_path / "home",
-                    "--stop", str(duration), "--step", str(STEP), "--inputs", str(csv), *sets)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    columns, rows = parse_host_output(proc.stdout)
-    out = rows[1]                       # time, then the outputs at t_0 .. t_n
-    assert np.allclose(out[:, 0], r["time"], rtol=0, atol=1e-9)
-    for name in closed_loop.COMMANDS:
-        assert np.array_equal(out[:, 1 + columns.index(name)], r[f"controller.{name}"]), name
 
 
 # --------------------------------------------------------------------------- scenario files

@@ -1,6 +1,6 @@
 """Helpers of the standalone FMUs' tests (test_standalone_fmu.py, test_fmi3.py): the runs
 they compare and the C hosts (tests/c_host/standalone_host{2,3}.c) for Linux and, under wine,
-Windows. The log of fmpy's instances and the drives come from fmi_support.py.
+Windows. The log of fmpy's instances and the drives come from fmi.py.
 """
 from __future__ import annotations
 
