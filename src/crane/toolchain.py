@@ -130,4 +130,5 @@ def compile_executable(target: Target, sources, include_dirs, out: Path, extra_f
         cmd += [f"-I{d}" for d in include_dirs] + [str(s) for s in sources] + list(target.libs)
         _run(cmd, f"compiling {out.name} for {target.zig}")
         shutil.copyfile(built, out)
+        shutil.copymode(built, out)   # a program: keep it executable
     return out
