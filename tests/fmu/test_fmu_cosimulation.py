@@ -2,8 +2,8 @@
 
 The FMU is built once per session by ``python build_fmu.py`` (what users run) into a temporary
 folder. Its results are compared with the direct solve of the model core; failures must
-reach the importer as fmi2Error with a logged message, and leave the process able to run
-other and new instances.
+reach the importer as a failed call (pythonfmu's fmi2Fatal) with a message logged at status
+error, and leave the process able to run other and new instances.
 
 These tests never pass ``logger=`` to fmpy: an autouse fixture points fmpy's process-wide
 logger proxy at one logger that lives as long as the process (tests/support/fmi.py says why).
@@ -37,6 +37,9 @@ from crane import PARAMETERS, CraneModel, Parameters
 from support.fmi import LOG, accel_of, input_signal, logged, route_fmi2_log, run_libcosim
 
 FMI2_ERROR = 3
+# pythonfmu's binary reports an exception of the slave as fmi2Fatal; the slave has logged
+# the message at status error before (README, "Which FMU where")
+PYTHONFMU_FAILURE = 4
 OUTPUT_NAMES = crane.OUTPUT_NAMES
 INPUT_NAMES = tuple(i.name for i in crane.INPUTS)
 UNITS = {o.name: o.unit for o in crane.OUTPUTS}
@@ -396,7 +399,7 @@ def test_interleaved_instances_are_independent(md, unzipped):
 def fmi_error(call, *args, **kwargs):
     with pytest.raises(FMICallException) as info:
         call(*args, **kwargs)
-    assert info.value.status == FMI2_ERROR, str(info.value)
+    assert info.value.status == PYTHONFMU_FAILURE, str(info.value)
     return info.value
 
 
@@ -450,7 +453,7 @@ def test_bad_input_or_divergence_fails_do_step(md, unzipped, accel, words):
     before = outputs(inst)
     with pytest.raises(FMICallException) as info:
         step(inst, 0.1, 0.01, accel)
-    assert info.value.status == FMI2_ERROR, str(info.value)
+    assert info.value.status == PYTHONFMU_FAILURE, str(info.value)
     message = logged(FMI2_ERROR)
     for word in words:
         assert word in message, f"{word!r} not in the log: {message}"
@@ -466,7 +469,7 @@ def test_simulate_fmu_raises_on_nan_input(fmu, md, unzipped):
     with pytest.raises(FMICallException) as info:
         simulate_fmu(str(fmu), stop_time=1.0, output_interval=0.01, input=signal,
                      debug_logging=True, model_description=md)
-    assert info.value.status == FMI2_ERROR
+    assert info.value.status == PYTHONFMU_FAILURE
     assert "girder.a" in logged(FMI2_ERROR) and "t = 0.5" in logged(FMI2_ERROR)
     assert_process_still_runs_the_fmu(md, unzipped)
 

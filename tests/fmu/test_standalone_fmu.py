@@ -417,7 +417,12 @@ CYCLES = textwrap.dedent(r"""
 """)
 
 
-@pytest.mark.parametrize("which", ["standalone", "pythonfmu"])
+@pytest.mark.parametrize("which", [
+    "standalone",
+    # pythonfmu's own binary keeps ~60 KB per load cycle (measured: 122 MB over 2,000): the
+    # cost of dropping the project's binary (README, "Which FMU where"); sweeps run the
+    # standalone FMU
+    pytest.param("pythonfmu", marks=pytest.mark.xfail(strict=True, reason="pythonfmu's binary leaks per load"))])
 def test_2000_loads_grow_memory_by_less_than_1_mb(which, standalone_fmu, crane_fmu):
     """A parameter sweep loads the FMU again for every run: 2,000 load/instantiate/free
     cycles in one process (fmpy) grow its resident memory by less than 1 MB."""

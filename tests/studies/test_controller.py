@@ -16,6 +16,7 @@ import pytest
 
 from crane_scenarios.closed_loop import master as closed_loop
 from crane_scenarios.closed_loop import scenarios as closed_loop_scenarios
+from support import ROOT
 from support.fmi import route_fmi2_log
 
 STEP = 0.01
@@ -120,11 +121,9 @@ def test_libcosim_equals_the_fmpy_master(fmus, runs, tmp_path):
 
 
 def test_shipped_system_structure_is_generated(tmp_path):
-    shipped = closed_loop.SYSTEM
-    root = closed_loop.ROOT
+    shipped = ROOT / closed_loop.SYSTEM     # relative to the clone's root
     expected = closed_loop.write_osp(tmp_path / "x.xml", *closed_loop.SHIPPED_ARGS)
     assert shipped.read_bytes() == expected.read_bytes()
-    assert root in shipped.parents
 
 
 BAD = [({"limit.aGirder": -0.1}, "limit.aGirder"), ({"design.rope1.l": 0.0}, "design.rope1.l"),
@@ -146,7 +145,7 @@ def test_bad_parameter_fails_at_initialization_in_libcosim(fmus, bad, name, tmp_
     code = (f"from crane_scenarios.closed_loop import master as closed_loop\n"
             f"closed_loop.run_libcosim({str(osp)!r}, 1.0, {STEP})\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          cwd=str(Path(closed_loop.ROOT)), timeout=120)
+                          cwd=str(ROOT), timeout=120)
     assert proc.returncode != 0
     assert f"invalid controller parameter {name}" in proc.stdout + proc.stderr
 
@@ -211,7 +210,7 @@ crane = { "girder.EIw" = 1.5e3, "girder.EIv" = 1.5e3 }
     report = (out / "closed_loop.md").read_text()
     assert f"{m['residual']:.3g}" in report and "**soft girder**" in report
     assert np.max(np.abs(r["controller.trolley1.a"])) <= 0.1
-    with pytest.raises(Exception, match="not an earlier closed-loop output"):
+    with pytest.raises(Exception, match="holds no closed_loop.md .* refusing to replace it"):
         closed_loop_scenarios.run([path], out=tmp_path, fmus=fmus)
 
 

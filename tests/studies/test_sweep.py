@@ -26,9 +26,8 @@ from support.cranes import two_load_deflection
 
 from crane.parameters import Parameters
 from crane_scenarios.paper import runner
-from crane_scenarios.sweeps import api as sweep
 from crane_scenarios.common.scenario import ScenarioError, load
-from crane_scenarios.sweeps.api import SweepError
+from crane_scenarios.sweeps.api import SweepError, sweep
 from crane_scenarios.sweeps.file import load_sweep
 from crane_scenarios.sweeps.metrics import METRICS
 

@@ -68,7 +68,10 @@ class _Slave:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
+        # errors and warnings only: pythonfmu's binary logs nothing, errors included, unless
+        # logging is on; the standalone FMUs log more in category logAll
+        self.fmu.instantiate(loggingOn=True)
+        self.fmu.setDebugLogging(True, ["logStatusWarning", "logStatusError"])
         self.fmu.setupExperiment(startTime=t0)
         self.fmu.enterInitializationMode()
         apply_start_values(self.fmu, self.md, dict(start_values))

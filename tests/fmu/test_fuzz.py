@@ -1,22 +1,26 @@
-"""Fuzz: 100 random parameter sets through the FMU in fmpy, each in its own process with a
-timeout. Each set changes one to four parameters of the baseline crane, drawn log-uniformly
-across and beyond their declared ranges (a tenth of the lower bound to ten times the upper;
-linearly for signed ones), and runs 2 s at 10-ms steps under random moderate drives.
-Every run must finish with finite outputs at every step, or fail with fmi2Error and a
-message; none may crash, hang (60 s) or report a non-finite output with status OK.
+"""Fuzz: 100 random parameter sets through the standalone FMU in fmpy (30 of them also
+through the pythonfmu FMU), each in its own process with a timeout. Each set changes one to
+four parameters of the baseline crane, drawn log-uniformly across and beyond their declared
+ranges (a tenth of the lower bound to ten times the upper; linearly for signed ones), and
+runs 2 s at 10-ms steps under random moderate drives. Every run must finish with finite
+outputs at every step, or fail with a message logged at status error and the FMU's failure
+status (the standalone FMU fmi2Error; the pythonfmu FMU fmi2Fatal, which is how pythonfmu's
+binary reports any exception of the slave); none may crash, hang (60 s) or report a
+non-finite output with status OK.
 """
 import math
 import multiprocessing
 import random
 
-from fmpy import instantiate_fmu
+import pytest
+from fmpy import extract, instantiate_fmu, read_model_description
 from fmpy.fmi1 import FMICallException
 
 import crane
 from support.fmi import route_fmi2_log
 
 SETS, SEED, T_END, DT, TIMEOUT = 100, 20261215, 2.0, 0.01, 60.0
-FMI2_ERROR = 3
+FMI2_ERROR, FMI2_FATAL = 3, 4
 IN_VR = [i.vr for i in crane.INPUTS]
 OUT_VR = [o.vr for o in crane.OUTPUTS]
 
@@ -47,7 +51,7 @@ def parameter_sets():
     return sets
 
 
-def run_one(unzipped, md, values, drives, conn):
+def run_one(unzipped, md, values, drives, failure_status, conn):
     """In a child process: instantiate, initialize with values, step; report the outcome."""
     log = []
     route_fmi2_log(log)
@@ -78,16 +82,26 @@ def run_one(unzipped, md, values, drives, conn):
         conn.send(("ok", steps, log))
     except FMICallException as e:
         errors = [m for s, m in log if s == FMI2_ERROR]
-        conn.send(("error" if e.status == FMI2_ERROR and errors and errors[-1].strip()
+        conn.send(("error" if e.status == failure_status and errors and errors[-1].strip()
                    else f"failure with status {e.status} and no message", steps, log))
 
 
-def test_random_parameter_sets_finish_or_fail_with_a_message(crane_md, crane_unzipped):
+@pytest.fixture(params=["standalone", "pythonfmu"])
+def fmu_under_test(request, tmp_path_factory):
+    """(extracted FMU, its model description, the status of a failure, how many sets)."""
+    path = request.getfixturevalue("standalone_fmu" if request.param == "standalone" else "crane_fmu")
+    unzipped = extract(str(path), str(tmp_path_factory.mktemp(request.param)))
+    status, sets = (FMI2_ERROR, SETS) if request.param == "standalone" else (FMI2_FATAL, 30)
+    return unzipped, read_model_description(str(path)), status, sets
+
+
+def test_random_parameter_sets_finish_or_fail_with_a_message(fmu_under_test):
+    unzipped, md, failure_status, n_sets = fmu_under_test
     ctx = multiprocessing.get_context("fork")
     outcomes = []
-    for values, drives in parameter_sets():
+    for values, drives in parameter_sets()[:n_sets]:
         parent, child = ctx.Pipe(duplex=False)
-        proc = ctx.Process(target=run_one, args=(str(crane_unzipped), crane_md, values, drives, child))
+        proc = ctx.Process(target=run_one, args=(str(unzipped), md, values, drives, failure_status, child))
         proc.start()
         child.close()
         if parent.poll(TIMEOUT):
@@ -106,4 +120,4 @@ def test_random_parameter_sets_finish_or_fail_with_a_message(crane_md, crane_unz
     kinds = [r[0] for _, r in outcomes]
     # the draw is meant to reach both outcomes often; a test that only ever failed at
     # initialization would show nothing about running cranes
-    assert kinds.count("ok") >= 20 and kinds.count("error") >= 20, kinds
+    assert kinds.count("ok") >= n_sets // 5 and kinds.count("error") >= n_sets // 5, kinds
