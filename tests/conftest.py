@@ -8,6 +8,7 @@ co-simulation FMU in it. Another FMU of the same build gets a fixture of the sam
 """
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -22,7 +23,11 @@ CRANE_FMU = "ElasticDualTrolleyCrane.fmu"
 
 @pytest.fixture(scope="session")
 def built_fmus(tmp_path_factory) -> Path:
-    """The output folder of one ``python build_fmu.py --out DIR`` run."""
+    """The output folder of one ``python build_fmu.py --out DIR`` run (or, to rerun tests
+    quickly during development, the folder CRANE_TEST_FMUS names: a build of the same
+    sources)."""
+    if os.environ.get("CRANE_TEST_FMUS"):
+        return Path(os.environ["CRANE_TEST_FMUS"])
     out = tmp_path_factory.mktemp("built_fmus")
     proc = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--out", str(out)],
                           cwd=str(ROOT), capture_output=True, text=True)
@@ -103,3 +108,27 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.wine)
         if needs & {"built_fmus", "wine"}:
             item.add_marker(pytest.mark.slow)
+
+
+_KEPT = []   # pythonfmu instances the tests never free (see below)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _never_free_pythonfmu_instances():
+    """pythonfmu 0.7.0's own binary: once a call has failed (the slave raised, fmi2Fatal),
+    fmi2FreeInstance of that instance leaves the process to crash at exit (SIGSEGV, after
+    every test has passed; reproduced with a ten-line pythonfmu slave, README "Which FMU
+    where"). The test process frees no pythonfmu instance: it keeps them to the end."""
+    from fmpy.fmi2 import _FMU2
+
+    free = _FMU2.freeInstance
+
+    def keep_or_free(self):
+        if (Path(self.unzipDirectory) / "resources" / "slavemodule.txt").is_file():
+            _KEPT.append(self)
+        else:
+            free(self)
+
+    _FMU2.freeInstance = keep_or_free
+    yield
+    _FMU2.freeInstance = free

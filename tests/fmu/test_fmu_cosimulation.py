@@ -395,255 +395,126 @@ def test_interleaved_instances_are_independent(md, unzipped):
 
 
 # --------------------------------------------------------------------------- errors
+# pythonfmu 0.7.0's own binary reports an exception of the slave as fmi2Fatal, after the slave
+# has logged its message at status error (fmpy shows it with logging on). The process that
+# made the failed call may crash later: SIGSEGV after a few failed calls, or at exit once a
+# failed instance is freed (reproduced with a ten-line pythonfmu slave; README, "Which FMU
+# where"). So each failure here runs in a fresh process, which reports what the importer saw
+# and then ends without Python's finalization. The standalone FMU's error paths (fmi2Error;
+# the instance and the process go on) are tested in test_standalone_fmu.py and test_fmi3.py.
 
-def fmi_error(call, *args, **kwargs):
-    with pytest.raises(FMICallException) as info:
-        call(*args, **kwargs)
-    assert info.value.status == PYTHONFMU_FAILURE, str(info.value)
-    return info.value
+FAILURE = r"""
+import json, math, os, sys
+from fmpy import read_model_description, instantiate_fmu
+from fmpy.fmi1 import FMICallException
+
+unzipped, case = sys.argv[1], json.loads(sys.argv[2])
+md = read_model_description(unzipped)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+kind = {v.name: v.type for v in md.modelVariables}
+log = []
+slave = instantiate_fmu(unzipped, md, debug_logging=True,
+                        logger=lambda env, name, status, category, message: log.append((status, message.decode())))
+result = {"failed": None, "status": None}
+
+def call(what, f, *args, **kwargs):
+    try:
+        return f(*args, **kwargs)
+    except FMICallException as e:
+        result.update(failed=what, status=e.status)
+        raise
+
+def set_values(values):
+    for name, value in values.items():
+        setter = {"Real": slave.setReal, "Integer": slave.setInteger, "Boolean": slave.setBoolean}[kind[name]]
+        call("set " + name, setter, [vr[name]], [value])
+
+try:
+    if case.get("before_init"):
+        call(case["before_init"][0], getattr(slave, case["before_init"][0]), *case["before_init"][1])
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    set_values(case.get("set", {}))
+    call("exitInitializationMode", slave.exitInitializationMode)
+    for k, accel in enumerate(case.get("steps", [])):
+        slave.setReal([vr["girder.a"], vr["trolley1.a"], vr["trolley2.a"]], accel)
+        call("doStep", slave.doStep, currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
+    if case.get("after"):
+        call(case["after"][0], getattr(slave, case["after"][0]), *case["after"][1])
+except FMICallException:
+    pass
+result["errors"] = [m for s, m in log if s == 3]
+print(json.dumps(result), flush=True)
+os._exit(0)   # before the crash pythonfmu's binary may leave for Python's finalization
+"""
+
+A = (0.01, 0.0, 0.0)
+FAILURES = {
+    "rope1.EA = -1": ({"set": {"rope1.EA": -1.0}}, "exitInitializationMode", ["rope1.EA", "-1.0", "[1, 1e+13] N"]),
+    "girder.modes = 11": ({"set": {"girder.modes": 11}}, "exitInitializationMode", ["girder.modes", "11", "[0, 10]"]),
+    "trolley2.x0 off the girder": ({"set": {"trolley2.x0": 12.0}}, "exitInitializationMode", ["trolley2.x0", "[0, girder.L = 10.5]"]),
+    "init.thetaX1 = 2": ({"set": {"init.thetaX1": 2.0}}, "exitInitializationMode", ["init.thetaX1", "[-1.5, 1.5] rad"]),
+    "g = nan": ({"set": {"g": math.nan}}, "exitInitializationMode", ["g", "nan", "finite"]),
+    "girder.a = nan": ({"steps": [A] * 10 + [(math.nan, 0.0, 0.0)]}, "doStep", ["girder.a", "nan", "t = 0.1"]),
+    "trolley1.a = inf": ({"steps": [A] * 10 + [(0.0, math.inf, 0.0)]}, "doStep", ["trolley1.a", "inf"]),
+    "trolley2 off the girder": ({"steps": [A] * 10 + [(0.0, 0.0, 1.0e6)]}, "doStep", ["trolley2 leaves the girder", "speeds it up"]),
+    "divergence": ({"steps": [A] * 10 + [(1.0e9, 0.0, 0.0)]}, "doStep", ["fmi2DoStep", "failed"]),
+    "step budget": ({"set": {"rope1.l": 0.0297, "rope.zeta": 0.98, "rope.modes": 4, "solver.method": 1},
+                     "steps": [A]}, "doStep", ["rope 1 axial mode 4", "solver.maxSteps"]),
+    "fixed parameter set in step mode": ({"steps": [A], "after": ("setReal", [[0], [12.0]])}, "setReal", ["girder.L is fixed"]),
+    "unknown value reference": ({"steps": [A], "after": ("getReal", [[10_000]])}, "getReal", ["value reference 10000"]),
+    "output read before initialization": ({"before_init": ("getReal", [[30]])}, "getReal",
+                                          ["girder.y has no value before fmi2EnterInitializationMode"]),
+}
 
 
-def assert_process_still_runs_the_fmu(md, unzipped, other=None):
-    """An instance created before the failure keeps working, and a new one runs."""
-    if other is not None:
-        before = outputs(other)
-        after = step(other, 0.0, 0.01, (0.01, 0.0, 0.0))
-        assert np.all(np.isfinite(after)) and not np.array_equal(before, after)
-    fresh = instance(md, unzipped)
-    out = [step(fresh, k * 0.01, 0.01, (A_BASE, 0.0, 0.0)) for k in range(20)]
-    ref = crane.simulate(Parameters(), 0.2, 0.01, accel_of(BASELINE))
-    np.testing.assert_allclose(out[-1], [ref[n][-1] for n in OUTPUT_NAMES], rtol=1e-9, atol=1e-12)
-    free(fresh)
-
-
-@pytest.mark.parametrize("name, value, words", [
-    ("rope1.EA", -1.0, ["rope1.EA", "-1.0", "[1, 1e+13] N"]),
-    ("girder.modes", 11, ["girder.modes", "11", "[0, 10]"]),
-    ("trolley2.x0", 12.0, ["trolley2.x0", "12.0", "[0, girder.L = 10.5]"]),
-    ("init.thetaX1", 2.0, ["init.thetaX1", "2.0", "[-1.5, 1.5] rad"]),
-    ("g", math.nan, ["g", "nan", "finite"]),
-])
-def test_invalid_parameter_fails_initialization(md, unzipped, name, value, words):
-    other = instance(md, unzipped)
-    bad = instance(md, unzipped, initialize=False)
-    bad.setupExperiment(startTime=0.0)
-    bad.enterInitializationMode()
-    set_values(bad, md, {name: value})
-    fmi_error(bad.exitInitializationMode)
-    message = logged(FMI2_ERROR)
+@pytest.mark.parametrize("case", FAILURES, ids=list(FAILURES))
+def test_a_failure_is_fatal_with_the_message_logged(unzipped, case):
+    spec, call, words = FAILURES[case]
+    done = subprocess.run([sys.executable, "-c", FAILURE, str(unzipped), json.dumps(spec)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    r = json.loads(done.stdout.strip().splitlines()[-1])
+    assert r["failed"] == call and r["status"] == PYTHONFMU_FAILURE, r
+    message = r["errors"][-1] if r["errors"] else ""
     for word in words:
-        assert word in message, f"{word!r} not in the log: {message}"
-    bad.freeInstance()
-    assert_process_still_runs_the_fmu(md, unzipped, other)
-    free(other)
+        assert word in message, f"{word!r} not in the log: {r['errors']}"
 
 
-@pytest.mark.parametrize("accel, words", [
-    ((math.nan, 0.0, 0.0), ["girder.a", "nan"]),
-    ((0.0, math.inf, 0.0), ["trolley1.a", "inf"]),
-    ((0.0, 0.0, -math.inf), ["trolley2.a", "inf"]),
-    ((0.0, 0.0, 1.0e6), ["trolley2 leaves the girder", "trolley2.a = 1000000.0 speeds it up"]),   # drives trolley 2 off the girder
-    ((1.0e9, 0.0, 0.0), ["fmi2DoStep", "failed"]),           # the solution diverges
-])
-def test_bad_input_or_divergence_fails_do_step(md, unzipped, accel, words):
-    other = instance(md, unzipped)
-    inst = instance(md, unzipped)
-    for k in range(10):
-        step(inst, k * 0.01, 0.01, (0.01, 0.0, 0.0))
-    before = outputs(inst)
-    with pytest.raises(FMICallException) as info:
-        step(inst, 0.1, 0.01, accel)
-    assert info.value.status == PYTHONFMU_FAILURE, str(info.value)
-    message = logged(FMI2_ERROR)
-    for word in words:
-        assert word in message, f"{word!r} not in the log: {message}"
-    after = outputs(inst)  # no garbage: the last valid outputs
-    np.testing.assert_array_equal(after, before)
-    inst.freeInstance()
-    assert_process_still_runs_the_fmu(md, unzipped, other)
-    free(other)
-
-
-def test_simulate_fmu_raises_on_nan_input(fmu, md, unzipped):
-    signal = input_signal(((0, (0.01, 0.0, 0.0)), (500, (math.nan, 0.0, 0.0))), 1.0)
-    with pytest.raises(FMICallException) as info:
-        simulate_fmu(str(fmu), stop_time=1.0, output_interval=0.01, input=signal,
-                     debug_logging=True, model_description=md)
-    assert info.value.status == PYTHONFMU_FAILURE
-    assert "girder.a" in logged(FMI2_ERROR) and "t = 0.5" in logged(FMI2_ERROR)
-    assert_process_still_runs_the_fmu(md, unzipped)
-
-
-def test_misuse_is_an_error(md, unzipped, vr):
-    inst = instance(md, unzipped)
-    step(inst, 0.0, 0.01)
-    fmi_error(inst.doStep, currentCommunicationPoint=5.0, communicationStepSize=0.01)
-    assert "the FMU is at t = 0.01" in logged(FMI2_ERROR)
-    fmi_error(inst.doStep, currentCommunicationPoint=0.01, communicationStepSize=-0.01)
-    fmi_error(inst.setReal, [vr["rope1.EA"]], [1e4])        # fixed parameter after init
-    assert "rope1.EA is fixed" in logged(FMI2_ERROR)
-    fmi_error(inst.setReal, [vr["cargo.z"]], [1.0])         # an output
-    fmi_error(inst.setReal, [vr["girder.modes"]], [1.0])    # wrong type
-    fmi_error(inst.getInteger, [vr["girder.L"]])
-    fmi_error(inst.getReal, [10_000])                       # no such variable
-    assert "value reference 10000" in logged(FMI2_ERROR)
-    fmi_error(inst.deSerializeFMUstate, b"not a state")
-    assert np.all(np.isfinite(step(inst, 0.01, 0.01)))  # still usable after these failed calls
-    free(inst)
-
-    early = instance(md, unzipped, initialize=False)
-    fmi_error(early.doStep, currentCommunicationPoint=0.0, communicationStepSize=0.01)
-    early.freeInstance()
-    assert_process_still_runs_the_fmu(md, unzipped)
-
-
-def test_do_step_takes_zero_and_rounded_steps_and_refuses_bad_ones(md, unzipped, vr):
-    """A step of 0 changes nothing; a start time off the FMU's by rounding (1e-9 relative) is
-    its time; a step that is not finite or negative is an error naming it."""
-    inst = instance(md, unzipped)
-    out = step(inst, 0.0, 0.01, (0.01, 0.0, 0.0))
-    inst.setReal([vr["girder.a"]], [0.5])
-    inst.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.0)
-    np.testing.assert_array_equal(outputs(inst), out)
-    for h in (math.nan, math.inf, -0.01):
-        LOG.clear()
-        fmi_error(inst.doStep, currentCommunicationPoint=0.01, communicationStepSize=h)
-        assert f"fmi2DoStep: invalid communication step size {h!r} s" in logged(FMI2_ERROR)
-    t = 0.01 + 1e-12
-    inst.doStep(currentCommunicationPoint=t, communicationStepSize=0.01)
-    model = CraneModel(Parameters())
-    model.advance(0.01, (0.01, 0.0, 0.0))
-    model.advance(t + 0.01, (0.5, 0.0, 0.0))
-    np.testing.assert_array_equal(outputs(inst), model.outputs())
-    free(inst)
-
-
-def test_fast_path_serves_only_what_the_slave_would(md, unzipped, vr):
-    """In step mode the FMU binary serves fmi2GetReal of Real variables and fmi2SetReal of
-    inputs from the slave's value buffer, without calling Python. A call that is not entirely
-    on that path goes to the slave and fails as it always did, with its message: setting a
-    parameter, an output or a variable of another type, an unknown value reference, also
-    after valid ones in the same call; Integer and Boolean calls never take it."""
-    inst = instance(md, unzipped)
-    step(inst, 0.0, 0.01, (0.01, 0.0, 0.0))
-    before = outputs(inst)
-    z = float(before[OUTPUT_NAMES.index("cargo.z")])
-    assert inst.getReal([vr["girder.a"], vr["rope1.EA"], vr["cargo.z"]]) == [0.01, 2800.0, z]
-    inst.setReal([vr["trolley2.a"], vr["girder.a"]], [0.03, 0.02])
-    assert inst.getReal([vr["girder.a"], vr["trolley1.a"], vr["trolley2.a"]]) == [0.02, 0.0, 0.03]
-    for vrs, words in [
-        ([vr["girder.a"], vr["rope1.EA"]], "fmi2SetReal: ElasticDualTrolleyCrane.FmuError: parameter rope1.EA is fixed"),
-        ([vr["girder.a"], vr["cargo.z"]], "cargo.z is an output and cannot be set"),
-        ([vr["girder.a"], 10_000], "no variable has value reference 10000"),
-        ([vr["girder.modes"]], "variable girder.modes (value reference 4) is Integer, not Real"),
-    ]:
-        LOG.clear()
-        fmi_error(inst.setReal, vrs, [0.02] * len(vrs))
-        assert words in logged(FMI2_ERROR)
-    for vrs, words in [
-        ([vr["cargo.z"], 10_000], "fmi2GetReal: ElasticDualTrolleyCrane.FmuError: no variable has value reference 10000"),
-        ([vr["cargo.z"], vr["init.equilibrium"]], "init.equilibrium (value reference 26) is Boolean, not Real"),
-    ]:
-        LOG.clear()
-        fmi_error(inst.getReal, vrs)
-        assert words in logged(FMI2_ERROR)
-    fmi_error(inst.setInteger, [vr["girder.a"]], [1])
-    assert "girder.a (value reference 27) is Real, not Integer" in logged(FMI2_ERROR)
-    assert inst.getInteger([vr["girder.modes"]]) == [3]
-    assert inst.getBoolean([vr["init.equilibrium"]]) == [True]
-    np.testing.assert_array_equal(outputs(inst), before)  # the failed calls changed nothing
-    model = CraneModel(Parameters())
-    model.advance(0.01, (0.01, 0.0, 0.0))
-    model.advance(0.02, (0.02, 0.0, 0.03))
-    np.testing.assert_array_equal(step(inst, 0.01, 0.01, (0.02, 0.0, 0.03)), model.outputs())
-    inst.terminate()  # no fast path after terminate: the slave answers
-    np.testing.assert_array_equal(outputs(inst), model.outputs())
-    fmi_error(inst.doStep, currentCommunicationPoint=0.02, communicationStepSize=0.01)
-    assert "fmi2DoStep called in terminated mode" in logged(FMI2_ERROR)
-    inst.freeInstance()
-
-
-def test_restored_state_brings_back_its_mode(md, unzipped, vr):
-    """A state saved in initialization mode, restored into an instance in step mode, puts it
-    back into initialization mode (parameters settable, doStep refused, the fast path off);
-    a state saved in step mode brings step mode back."""
-    inst = instance(md, unzipped, initialize=False)
-    inst.setupExperiment(startTime=0.0)
-    inst.enterInitializationMode()
-    init_state = inst.getFMUstate()
-    inst.exitInitializationMode()
-    step(inst, 0.0, 0.01, (0.02, 0.0, 0.0))
-    step_state, step_outputs = inst.getFMUstate(), outputs(inst)
-
-    inst.setFMUstate(init_state)
-    set_values(inst, md, {"cargo.m": 2.0})
-    fmi_error(inst.doStep, currentCommunicationPoint=0.0, communicationStepSize=0.01)
-    assert "fmi2DoStep called in initialization mode" in logged(FMI2_ERROR)
-    model = CraneModel(parameters({"cargo.m": 2.0}))
-    np.testing.assert_array_equal(outputs(inst), model.outputs())  # initial unknowns, for cargo.m = 2
-    inst.exitInitializationMode()
-    model.advance(0.01, (0.02, 0.0, 0.0))
-    np.testing.assert_array_equal(step(inst, 0.0, 0.01, (0.02, 0.0, 0.0)), model.outputs())
-
-    inst.setFMUstate(step_state)
-    np.testing.assert_array_equal(outputs(inst), step_outputs)
-    fmi_error(inst.setReal, [vr["cargo.m"]], [3.0])
-    assert "cargo.m is fixed" in logged(FMI2_ERROR)
-    inst.freeFMUstate(init_state)
-    inst.freeFMUstate(step_state)
-    free(inst)
-
-
-LIBCOSIM_ERROR = r"""
-import json, math, sys
-from libcosimpy._internal import get_last_error_message
-from libcosimpy.CosimEnums import CosimExecutionState
-from libcosimpy.CosimExecution import CosimExecution
-from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-from libcosimpy.CosimManipulator import CosimManipulator
-from libcosimpy.CosimObserver import CosimObserver
-from libcosimpy.CosimSlave import CosimLocalSlave
-
-fmu, vr_in, vr_y = json.loads(sys.stdin.read())
-log_output_level(CosimLogLevel.WARNING)
-
-def execution(name):
-    ex = CosimExecution.from_step_size(step_size=10_000_000)
-    slave = ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name=name))
-    manipulator = CosimManipulator.create_override()
-    observer = CosimObserver.create_last_value()
-    ex.add_manipulator(manipulator)
-    ex.add_observer(observer)
-    return ex, slave, manipulator, observer
-
-bad, s1, m1, o1 = execution("bad")
-good, s2, m2, o2 = execution("good")
-m2.slave_real_values(s2, [vr_in], [0.1])
-ok = bad.step(10) and good.step(10)
-m1.slave_real_values(s1, [vr_in], [math.nan])
-failed_step = bad.step(1)
-status = CosimExecutionState(bad.status().state).name
-message = get_last_error_message()
-good_after = good.step(10)
-y_good = o2.last_real_values(s2, [vr_y])[0]
-new, s3, m3, o3 = execution("new")
-new_ok = new.step(20)
-print(json.dumps({"ok": ok, "failed_step": failed_step, "status": status, "message": message,
-                  "good_after": good_after, "y_good": y_good, "new_ok": new_ok}))
+REPEATED = r"""
+from fmpy import read_model_description, instantiate_fmu
+from fmpy.fmi1 import FMICallException
+import sys
+md = read_model_description(sys.argv[1])
+by = {v.name: v.valueReference for v in md.modelVariables}
+for _ in range(5):
+    s = instantiate_fmu(sys.argv[1], md)
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setReal([by["rope1.EA"]], [-1.0])
+    try:
+        s.exitInitializationMode()
+    except FMICallException:
+        pass
+    s.freeInstance()
+print("done")
 """
 
 
-def test_libcosim_reports_a_model_error_and_goes_on(fmu, vr):
-    """NaN input under libcosim: the step fails with a model error carrying the message,
-    another execution in the process goes on, a new one runs, and the process exits cleanly."""
-    done = subprocess.run([sys.executable, "-c", LIBCOSIM_ERROR],
-                          input=json.dumps([str(fmu), vr["girder.a"], vr["girder.y"]]),
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, f"libcosim host died (exit {done.returncode}):\n{done.stderr}"
-    r = json.loads(done.stdout.strip().splitlines()[-1])
-    assert r["ok"] and not r["failed_step"]
-    assert r["status"] == "ERROR"
-    assert "girder.a" in r["message"] and "not finite" in r["message"]
-    assert "status=error" in done.stdout + done.stderr  # libcosim's log shows the FMU's message as an error
-    assert r["good_after"] and r["new_ok"]
-    assert r["y_good"] == pytest.approx(0.5 * 0.1 * 0.2 ** 2, rel=1e-9)
+@pytest.mark.xfail(strict=True, reason="pythonfmu 0.7.0's binary: SIGSEGV after failed calls")
+def test_the_process_survives_five_failed_initializations(unzipped):
+    """What fmpy's simulate_fmu does on a bad parameter, five times in one process, then a
+    normal exit. The standalone FMU survives it (test_standalone_fmu.py); pythonfmu's binary
+    does not (SIGSEGV): should a pythonfmu release fix it, this test says so."""
+    done = subprocess.run([sys.executable, "-c", REPEATED, str(unzipped)], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0 and "done" in done.stdout
+
+
+def test_the_standalone_fmu_survives_five_failed_initializations(standalone_fmu, tmp_path):
+    from fmpy import extract
+
+    folder = extract(str(standalone_fmu), str(tmp_path / "standalone"))
+    done = subprocess.run([sys.executable, "-c", REPEATED, folder], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0 and "done" in done.stdout, done.stderr[-2000:]

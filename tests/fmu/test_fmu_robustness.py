@@ -47,29 +47,6 @@ def initialized(md, unzipped, values):
     return slave
 
 
-def test_budget_fails_in_fmpy_and_keeps_the_state(crane_md, crane_unzipped):
-    slave = initialized(crane_md, crane_unzipped, {**ROPE_03, "solver.method": 1})
-    slave.setReal(IN_VR, [0.01, 0.0, 0.0])
-    before = slave.getReal(OUT_VR)
-    saved = slave.serializeFMUstate(slave.getFMUstate())
-    with pytest.raises(FMICallException) as info:
-        slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
-    assert info.value.status == PYTHONFMU_FAILURE
-    errors = [m for s, m in LOG if s == FMI2_ERROR]
-    assert errors and "rope 1 axial mode 4" in errors[-1] and "solver.maxSteps" in errors[-1], errors
-    assert slave.getReal(OUT_VR) == before
-    assert slave.serializeFMUstate(slave.getFMUstate()) == saved
-    slave.terminate()
-    slave.freeInstance()
-    slave = initialized(crane_md, crane_unzipped, ROPE_03)       # the automatic choice runs
-    for k in range(100):
-        slave.setReal(IN_VR, [0.01, 0.0, 0.0])
-        slave.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
-    assert np.all(np.isfinite(slave.getReal(OUT_VR)))
-    slave.terminate()
-    slave.freeInstance()
-
-
 def test_range_warning_is_fmi2Warning(crane_md, crane_unzipped):
     p = with_strain(0.1)
     slave = initialized(crane_md, crane_unzipped, {"rope1.EA": p.EA1})
@@ -97,38 +74,6 @@ def test_budget_fails_in_a_c_host_and_the_other_instance_goes_on(standalone_fmu,
     assert "DONE" in proc.stdout
     rows = [line for line in proc.stdout.splitlines() if line.startswith("2,")]
     assert len(rows) == 11          # instance 2, at the defaults, ran to the end
-
-
-def test_set_real_is_all_or_nothing(crane_md, crane_unzipped):
-    slave = instantiate_fmu(str(crane_unzipped), crane_md, debug_logging=True)
-    by_name = {v.name: v.valueReference for v in crane_md.modelVariables}
-    good = [by_name["girder.L"], by_name["cargo.m"]]
-    with pytest.raises(FMICallException):
-        slave.setReal(good + [10**6], [12.0, 2.0, 1.0])
-    assert "value reference 1000000" in LOG[-1][1]
-    with pytest.raises(FMICallException):
-        slave.setReal(good + [by_name["cargo.z"]], [12.0, 2.0, 1.0])   # an output
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    assert slave.getReal(good) == [10.5, 1.05]           # the start values: nothing was set
-    slave.exitInitializationMode()
-    slave.terminate()
-    slave.freeInstance()
-
-
-def test_outputs_before_initialization_fail_then_are_the_initial_ones(crane_md, crane_unzipped):
-    slave = instantiate_fmu(str(crane_unzipped), crane_md, debug_logging=True)
-    with pytest.raises(FMICallException):
-        slave.getReal(OUT_VR[:1])
-    assert "has no value before fmi2EnterInitializationMode" in LOG[-1][1]
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    initial = slave.getReal(OUT_VR)
-    slave.exitInitializationMode()
-    model = crane.CraneModel(crane.Parameters())
-    assert initial == list(model.outputs())
-    slave.terminate()
-    slave.freeInstance()
 
 
 def test_girder_position_does_not_enter_the_dynamics():

@@ -132,10 +132,20 @@ BAD = [({"limit.aGirder": -0.1}, "limit.aGirder"), ({"design.rope1.l": 0.0}, "de
 
 @pytest.mark.parametrize("bad,name", BAD)
 def test_bad_parameter_fails_at_initialization_in_fmpy(fmus, bad, name):
-    from fmpy.fmi1 import FMICallException
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):
-        closed_loop.run_fmpy(*fmus, {}, {**LIMITS, **bad}, 1.0, STEP)
-    assert any(f"invalid controller parameter {name}" in m for _, m in LOG), LOG
+    """In a child process: the pythonfmu controller's failure may crash the process after
+    (pythonfmu 0.7.0's binary; tests/fmu/test_fmu_cosimulation.py), fmpy's default logger
+    prints the FMU's messages to stdout."""
+    code = ("import os, sys\n"
+            "from fmpy.fmi1 import FMICallException\n"
+            "from crane_scenarios.closed_loop import master as closed_loop\n"
+            f"try:\n    closed_loop.run_fmpy({str(fmus[0])!r}, {str(fmus[1])!r}, {{}}, "
+            f"{ {**LIMITS, **bad}!r}, 1.0, {STEP})\n"
+            "except FMICallException as e:\n    print('RAISED', e, flush=True)\n"
+            "sys.stdout.flush(); os._exit(0)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=str(ROOT), timeout=120)
+    assert "RAISED fmi2ExitInitializationMode" in proc.stdout, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert f"invalid controller parameter {name}" in proc.stdout + proc.stderr
 
 
 @pytest.mark.parametrize("bad,name", BAD)
