@@ -171,9 +171,11 @@ def test_sweep_through_a_running_cluster(grid, crane_fmu, serial, dask_cluster, 
 
 # --------------------------------------------------------------------------- failures, resume
 
-def test_invalid_variant_is_recorded_and_the_others_kept(tmp_path, crane_fmu, serial):
+def test_invalid_variant_is_recorded_and_the_others_kept(tmp_path, standalone_fmu, serial):
+    # the standalone FMU (the sweeps' default): a failed run of the pythonfmu FMU may crash
+    # the process after (pythonfmu 0.7.0's binary, tests/fmu/test_fmu_cosimulation.py)
     path = sweep_file(tmp_path, [1.0e4, -5.0, 3.0e4], [8.0])
-    df = sweep(path, workers=0, fmu=crane_fmu)
+    df = sweep(path, workers=0, fmu=standalone_fmu)
     assert list(df["status"]) == ["ok", "failed", "ok"]
     bad = df.iloc[1]
     assert "cargo.m" in bad["error"] and "-5" in bad["error"], bad["error"]
