@@ -67,6 +67,19 @@ int crane_check_state(const crane_model *m, const crane_state *s, crane_message 
 int crane_check_parameters(const double *par, crane_message *msg);
 const char *crane_status_text(int status);
 
+/* The importer's tolerance (FMI's toleranceDefined, tolerance): the integrator's relative
+ * tolerance, clamped to [CRANE_RTOL_MIN, CRANE_RTOL_MAX] (then msg->warning is set and
+ * msg->text says so), the absolute tolerance scaled with it (the default ratio, 1e-2 in m,
+ * rad, m/s, rad/s). Tighter than 1e-12 is round-off for the 8th-order method over many
+ * steps; looser than 1e-3 gains nothing (the steps are bounded by the communication step
+ * and h_max) and is more error than the model's checks assume. A tolerance that is not a
+ * positive number fails (CRANE_BAD_PARAMETER). Call it after crane_prepare; without it the
+ * defaults (1e-7, 1e-9) hold. On success msg->text describes what was set. m may be NULL:
+ * then only the check and the message. */
+#define CRANE_RTOL_MIN 1e-12
+#define CRANE_RTOL_MAX 1e-3
+int crane_set_relative_tolerance(crane_model *m, double tolerance, crane_message *msg);
+
 /* ---- for the Python package and the tests (not needed by an FMI layer) ---- */
 
 /* integrator tolerances (relative, absolute) and largest step (s); defaults 1e-7, 1e-9, 0.05 */

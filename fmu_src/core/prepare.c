@@ -146,7 +146,12 @@ static void prepare_rope(const double *par, int r, const double *gx, const doubl
             rp->wg[a] += mu_r * w * basis[a];
             for (int b = 0; b < nb; b++) rp->W[a * MAXB + b] += mu_r * w * basis[a] * basis[b];
         }
-        const double tension = F_static + mu_r * g * (l - s);     /* static tension P(s) */
+        const double tension = F_static + mu_r * g * (l - s);     /* The integrator's default tolerances: relative 1e-7, absolute 1e-9 (m, rad, m/s, rad/s:
+ * 1e-9 is 1e-7 of 1 cm or 10 mrad, the scale below which the motions do not matter). */
+#define DEFAULT_RTOL 1e-7
+#define ATOL_PER_RTOL 1e-2
+
+/* static tension P(s) */
         for (int i = 0; i < M; i++) {
             rp->F[i] += w * tension * dphi[i] / l;
             for (int j = 0; j < M; j++) rp->K[i * MAXM + j] += EA * w * dphi[i] * dphi[j] / (l * l);
@@ -206,8 +211,8 @@ int crane_prepare(crane_model *m, const double *par, crane_message *msg)
     w.C[0] = a + b; w.C[1] = a - b; w.C[2] = a - b; w.C[3] = a + b;
     prepare_girder(par, &w);
     for (int r = 0; r < 2; r++) prepare_rope(par, r, gx, gw, &w.rope[r]);
-    w.rtol = 1e-7;
-    w.atol = 1e-9;
+    w.rtol = DEFAULT_RTOL;
+    w.atol = DEFAULT_RTOL * ATOL_PER_RTOL;
     w.h_max = 0.05;
     w.max_steps = par[CRANE_PAR_SOLVER_MAXSTEPS];
     w.theta_max = 1.5;
@@ -222,5 +227,34 @@ int crane_set_tolerances(crane_model *m, double rtol, double atol, double h_max)
     m->rtol = rtol;
     m->atol = atol;
     m->h_max = h_max;
+    return CRANE_OK;
+}
+
+int crane_set_relative_tolerance(crane_model *m, double tolerance, crane_message *msg)
+{
+    char given[32], lo[32], hi[32], used[32];
+    crane_format_real(given, sizeof given, tolerance);
+    if (!(tolerance > 0 && isfinite(tolerance)))
+        return crane_fail(msg, CRANE_BAD_PARAMETER, -1, "tolerance %s is not a positive number: "
+                          "give a relative tolerance in [%g, %g], or none for the default %g",
+                          given, CRANE_RTOL_MIN, CRANE_RTOL_MAX, DEFAULT_RTOL);
+    const double rtol = fmin(fmax(tolerance, CRANE_RTOL_MIN), CRANE_RTOL_MAX);
+    if (m) {   /* NULL: only the check and the message */
+        m->rtol = rtol;
+        m->atol = rtol * ATOL_PER_RTOL;
+    }
+    msg->status = CRANE_OK;
+    msg->warning = rtol != tolerance;
+    msg->parameter = -1;
+    crane_format_real(lo, sizeof lo, CRANE_RTOL_MIN);
+    crane_format_real(hi, sizeof hi, CRANE_RTOL_MAX);
+    crane_format_real(used, sizeof used, rtol);
+    if (msg->warning)
+        snprintf(msg->text, sizeof msg->text, "tolerance %s is outside [%s, %s], the range of "
+                 "relative tolerances the integrator is used with: integrating with %s", given,
+                 lo, hi, used);
+    else
+        snprintf(msg->text, sizeof msg->text, "integrating with relative tolerance %s, absolute "
+                 "%g", used, rtol * ATOL_PER_RTOL);
     return CRANE_OK;
 }

@@ -89,12 +89,13 @@ void fmi2FreeInstance(fmi2Component c)
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
-    (void)toleranceDefined;   /* the core integrates with its own tolerances (README, FMU) */
-    (void)tolerance;
     (void)stopTimeDefined;
     (void)stopTime;
     CHECK_INSTANCE;
-    return (fmi2Status)instance_setup(INST, "fmi2SetupExperiment", startTime);
+    const inst_status status = instance_setup(INST, "fmi2SetupExperiment", startTime);
+    if (status != INST_OK) return (fmi2Status)status;
+    return (fmi2Status)instance_set_tolerance(INST, "fmi2SetupExperiment", toleranceDefined,
+                                              tolerance);
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)

@@ -141,13 +141,15 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefi
                                        fmi3Float64 tolerance, fmi3Float64 startTime,
                                        fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
 {
-    (void)toleranceDefined, (void)tolerance;   /* the core's own tolerances (README, FMU) */
     (void)stopTimeDefined, (void)stopTime;
     CHECK_INSTANCE;
     const char *fn = "fmi3EnterInitializationMode";
-    const inst_status status = instance_setup(INST, fn, startTime);
+    inst_status status = instance_setup(INST, fn, startTime);
     if (status != INST_OK) return (fmi3Status)status;
-    return (fmi3Status)instance_enter_initialization(INST, fn);
+    status = instance_set_tolerance(INST, fn, toleranceDefined, tolerance);
+    if (status > INST_WARNING) return (fmi3Status)status;
+    const inst_status entered = instance_enter_initialization(INST, fn);
+    return (fmi3Status)(entered != INST_OK ? entered : status);
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c)

@@ -52,6 +52,7 @@ static void start_values(instance *inst)
     for (int i = 0; i < CRANE_NIN; i++) inst->in[i] = CRANE_INPUTS[i].start;
     for (int i = 0; i < CRANE_NOUT; i++) inst->out[i] = NAN;
     inst->t0 = 0.0;
+    inst->tolerance = 0.0;
     inst->ready = 0;
     inst->mode = MODE_INSTANTIATED;
 }
@@ -180,7 +181,7 @@ static inst_status core_warning(instance *inst, const char *fn, const crane_mess
  * initial outputs: done once, again only if a parameter or t0 changed since. */
 static inst_status ensure_model(instance *inst, const char *fn)
 {
-    if (inst->ready && inst->model_t0 == inst->t0
+    if (inst->ready && inst->model_t0 == inst->t0 && inst->model_tolerance == inst->tolerance
         && memcmp(inst->model_par, inst->par, sizeof inst->par) == 0)
         return INST_OK;
     crane_message msg;
@@ -189,6 +190,10 @@ static inst_status ensure_model(instance *inst, const char *fn)
     if (crane_prepare(inst->model, inst->par, fresh(&msg)) != CRANE_OK)
         return instance_error(inst, "%s: initialization failed: %s", fn, msg.text);
     status = core_warning(inst, fn, &msg);
+    if (inst->tolerance > 0) {   /* checked (and any clamping logged) by instance_set_tolerance */
+        crane_set_relative_tolerance(inst->model, inst->tolerance, fresh(&msg));
+        instance_log(inst, INST_OK, "%s: %s (the importer's tolerance)", fn, msg.text);
+    }
     if (crane_initialize(inst->model, inst->t0, inst->state, fresh(&msg)) != CRANE_OK)
         return instance_error(inst, "%s: initialization failed: %s", fn, msg.text);
     if (core_warning(inst, fn, &msg) > status) status = INST_WARNING;
@@ -198,6 +203,7 @@ static inst_status ensure_model(instance *inst, const char *fn)
     memcpy(inst->out, out, sizeof out);
     memcpy(inst->model_par, inst->par, sizeof inst->par);
     inst->model_t0 = inst->t0;
+    inst->model_tolerance = inst->tolerance;
     inst->ready = 1;
     instance_log(inst, INST_OK, "%s: model prepared (girder.modes = %g, rope.modes = %g), "
                  "initial state at t = %g s", fn, inst->par[CRANE_PAR_GIRDER_MODES],
@@ -334,6 +340,19 @@ inst_status instance_setup(instance *inst, const char *fn, double start_time)
     return INST_OK;
 }
 
+inst_status instance_set_tolerance(instance *inst, const char *fn, int defined, double tolerance)
+{
+    if (!defined) {
+        inst->tolerance = 0.0;
+        return INST_OK;
+    }
+    crane_message msg;
+    if (crane_set_relative_tolerance(NULL, tolerance, fresh(&msg)) != CRANE_OK)
+        return instance_error(inst, "%s: %s", fn, msg.text);
+    inst->tolerance = tolerance;
+    return core_warning(inst, fn, &msg);
+}
+
 inst_status instance_enter_initialization(instance *inst, const char *fn)
 {
     if (inst->mode != MODE_INSTANTIATED)
@@ -396,7 +415,7 @@ inst_status instance_reset(instance *inst, const char *fn)
 
 struct inst_saved {
     int mode, ready;
-    double t0, model_t0;
+    double t0, model_t0, tolerance, model_tolerance;
     double par[CRANE_NPAR], in[CRANE_NIN], out[CRANE_NOUT], model_par[CRANE_NPAR];
     double state[];   /* the core's state, crane_state_size() bytes (doubles: aligned) */
 };
@@ -411,6 +430,8 @@ inst_status instance_get_state(instance *inst, const char *fn, inst_saved **save
     s->ready = inst->ready;
     s->t0 = inst->t0;
     s->model_t0 = inst->model_t0;
+    s->tolerance = inst->tolerance;
+    s->model_tolerance = inst->model_tolerance;
     memcpy(s->par, inst->par, sizeof s->par);
     memcpy(s->in, inst->in, sizeof s->in);
     memcpy(s->out, inst->out, sizeof s->out);
@@ -428,10 +449,14 @@ inst_status instance_set_state(instance *inst, const char *fn, const inst_saved 
     if (s->ready) {
         /* a state of other parameters brings its own model: prepared anew (the same
          * parameters give the same model), kept only if the state is one of it */
-        if (!inst->ready || memcmp(inst->model_par, s->model_par, sizeof s->model_par) != 0) {
+        if (!inst->ready || inst->model_tolerance != s->model_tolerance
+            || memcmp(inst->model_par, s->model_par, sizeof s->model_par) != 0) {
             prepared = malloc(crane_model_size());
             if (!prepared) return instance_error(inst, "%s: out of memory", fn);
-            if (crane_prepare(prepared, s->model_par, fresh(&msg)) != CRANE_OK) {
+            if (crane_prepare(prepared, s->model_par, fresh(&msg)) != CRANE_OK
+                || (s->model_tolerance > 0
+                    && crane_set_relative_tolerance(prepared, s->model_tolerance, fresh(&msg))
+                       != CRANE_OK)) {
                 free(prepared);
                 return instance_error(inst, "%s: the state's parameters are rejected: %s", fn,
                                       msg.text);
@@ -449,10 +474,12 @@ inst_status instance_set_state(instance *inst, const char *fn, const inst_saved 
         memcpy(inst->state, s->state, crane_state_size());
         memcpy(inst->model_par, s->model_par, sizeof s->model_par);
         inst->model_t0 = s->model_t0;
+        inst->model_tolerance = s->model_tolerance;
     }
     inst->ready = s->ready;
     inst->mode = (inst_mode)s->mode;
     inst->t0 = s->t0;
+    inst->tolerance = s->tolerance;
     memcpy(inst->par, s->par, sizeof s->par);
     memcpy(inst->in, s->in, sizeof s->in);
     memcpy(inst->out, s->out, sizeof s->out);
@@ -461,13 +488,30 @@ inst_status instance_set_state(instance *inst, const char *fn, const inst_saved 
 
 void instance_free_state(inst_saved *saved) { free(saved); }
 
-/* Serialized: a header that says whose state it is, then the saved state.
+/* Serialized: a header that says whose state it is, the saved state, and a checksum.
  *   magic (32 bytes), format version, variable layout (a hash of every variable's name,
  *   type and value reference), CRANE_NPAR, CRANE_NIN, CRANE_NOUT (uint32 each), model size,
  *   state size (uint64 each), then the inst_saved bytes (x86-64 byte order and layout, the
- *   same on Linux and Windows). */
+ *   same on Linux and Windows), then the CRC-32 of every byte before it (uint32).
+ * Format 2 added the checksum: without it a few flipped bytes in the parameters or the
+ * integrator's data were accepted and the next steps returned garbage with status OK. The
+ * checksum is over bytes only, so it holds whatever the core's state contains. */
 static const char MAGIC[32] = "ElasticDualTrolleyCrane state\n";
-enum { FORMAT_VERSION = 1, HEADER_SIZE = 32 + 6 * 4 + 2 * 8 };
+enum { FORMAT_VERSION = 2, HEADER_SIZE = 32 + 6 * 4 + 2 * 8, CHECKSUM_SIZE = 4 };
+
+/* CRC-32 of ISO 3309 / ITU-T V.42 (zlib's crc32, reflected polynomial 0xEDB88320, initial
+ * and final XOR 0xFFFFFFFF), bit by bit: a state is serialized rarely, and a table would
+ * be 1 KB of code for 36 KB of data. It detects every error of 1 to 3 bits and every burst
+ * up to 32 bits, and any other corruption with probability 1 - 2^-32. */
+static uint32_t crc32_of(const unsigned char *bytes, size_t n)
+{
+    uint32_t crc = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; i++) {
+        crc ^= bytes[i];
+        for (int bit = 0; bit < 8; bit++) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+    }
+    return crc ^ 0xFFFFFFFFu;
+}
 
 static uint32_t layout_hash(void)
 {
@@ -496,7 +540,7 @@ static header_fields this_header(void)
     return f;
 }
 
-size_t instance_serialized_size(void) { return HEADER_SIZE + saved_size(); }
+size_t instance_serialized_size(void) { return HEADER_SIZE + saved_size() + CHECKSUM_SIZE; }
 
 inst_status instance_serialize(instance *inst, const char *fn, const inst_saved *saved,
                                unsigned char *bytes, size_t size)
@@ -510,32 +554,52 @@ inst_status instance_serialize(instance *inst, const char *fn, const inst_saved 
     memcpy(bytes + 32, &f.version, 6 * 4);
     memcpy(bytes + 32 + 6 * 4, &f.model_size, 2 * 8);
     memcpy(bytes + HEADER_SIZE, saved, saved_size());
+    const uint32_t crc = crc32_of(bytes, size - CHECKSUM_SIZE);
+    memcpy(bytes + size - CHECKSUM_SIZE, &crc, CHECKSUM_SIZE);
     return INST_OK;
 }
 
+static inst_status other_version(instance *inst, const char *fn, const header_fields *f)
+{
+    const header_fields mine = this_header();
+    return instance_error(
+        inst, "%s: the state was serialized by another version of this FMU (state format %u, "
+        "variable layout %08x, %u parameters, %u inputs, %u outputs, model %llu bytes, state "
+        "%llu bytes; this FMU: %u, %08x, %u, %u, %u, %llu, %llu): restore it with the FMU "
+        "that saved it", fn, (unsigned)f->version, (unsigned)f->layout, (unsigned)f->npar,
+        (unsigned)f->nin, (unsigned)f->nout, (unsigned long long)f->model_size,
+        (unsigned long long)f->state_size, (unsigned)mine.version, (unsigned)mine.layout,
+        (unsigned)mine.npar, (unsigned)mine.nin, (unsigned)mine.nout,
+        (unsigned long long)mine.model_size, (unsigned long long)mine.state_size);
+}
+
+/* The checks in this order: whose bytes (magic), which format (the version says how long a
+ * state is and whether it has a checksum), all of it there (size), intact (checksum), then
+ * of this build (layout, sizes) and sane (mode). A failure touches neither inst nor *saved. */
 inst_status instance_deserialize(instance *inst, const char *fn, const unsigned char *bytes,
                                  size_t size, inst_saved **saved)
 {
     if (!bytes || size < HEADER_SIZE || memcmp(bytes, MAGIC, 32) != 0)
         return instance_error(inst, "%s: the bytes are not a serialized state of this FMU", fn);
-    header_fields f, mine = this_header();
+    header_fields f;
+    const header_fields mine = this_header();
     memcpy(&f.version, bytes + 32, 6 * 4);
     memcpy(&f.model_size, bytes + 32 + 6 * 4, 2 * 8);
-    if (f.version != mine.version || f.layout != mine.layout || f.npar != mine.npar
-        || f.nin != mine.nin || f.nout != mine.nout || f.model_size != mine.model_size
-        || f.state_size != mine.state_size)
-        return instance_error(
-            inst, "%s: the state was serialized by another version of this FMU (state format %u, "
-            "variable layout %08x, %u parameters, %u inputs, %u outputs, model %llu bytes, state "
-            "%llu bytes; this FMU: %u, %08x, %u, %u, %u, %llu, %llu): restore it with the FMU "
-            "that saved it", fn, (unsigned)f.version, (unsigned)f.layout, (unsigned)f.npar,
-            (unsigned)f.nin, (unsigned)f.nout, (unsigned long long)f.model_size,
-            (unsigned long long)f.state_size, (unsigned)mine.version, (unsigned)mine.layout,
-            (unsigned)mine.npar, (unsigned)mine.nin, (unsigned)mine.nout,
-            (unsigned long long)mine.model_size, (unsigned long long)mine.state_size);
+    if (f.version != mine.version) return other_version(inst, fn, &f);
     if (size != instance_serialized_size())
         return instance_error(inst, "%s: a serialized state of this FMU has %zu bytes, not %zu "
                               "(truncated or corrupt)", fn, instance_serialized_size(), size);
+    uint32_t crc;
+    memcpy(&crc, bytes + size - CHECKSUM_SIZE, CHECKSUM_SIZE);
+    const uint32_t actual = crc32_of(bytes, size - CHECKSUM_SIZE);
+    if (crc != actual)
+        return instance_error(inst, "%s: corrupt serialized state: its checksum (CRC-32 %08x) "
+                              "does not match its bytes (%08x); nothing was restored", fn,
+                              (unsigned)crc, (unsigned)actual);
+    if (f.layout != mine.layout || f.npar != mine.npar || f.nin != mine.nin
+        || f.nout != mine.nout || f.model_size != mine.model_size
+        || f.state_size != mine.state_size)
+        return other_version(inst, fn, &f);
     int mode, ready;
     memcpy(&mode, bytes + HEADER_SIZE + offsetof(inst_saved, mode), sizeof mode);
     memcpy(&ready, bytes + HEADER_SIZE + offsetof(inst_saved, ready), sizeof ready);

@@ -43,6 +43,7 @@ typedef struct instance {
     int logging_on;
     inst_mode mode;
     double t0;                         /* start time (s) */
+    double tolerance;                  /* the importer's relative tolerance, 0: the core's */
     double par[CRANE_NPAR];            /* parameter values, by CRANE_PAR_* */
     double in[CRANE_NIN];              /* inputs (m/s2), by CRANE_IN_* */
     double out[CRANE_NOUT];            /* outputs, by CRANE_OUT_*; NaN before initialization */
@@ -51,6 +52,7 @@ typedef struct instance {
     int ready;
     double model_par[CRANE_NPAR];
     double model_t0;
+    double model_tolerance;            /* the tolerance the model was prepared with */
     crane_model *model;
     crane_state *state;
     unsigned log_categories;           /* bit i: category i of instance_categories enabled */
@@ -96,6 +98,10 @@ inst_status instance_wrong_type(instance *inst, const char *fn, const char *type
                                 const unsigned *vr, size_t n);
 
 inst_status instance_setup(instance *inst, const char *fn, double start_time);
+/* The importer's tolerance (toleranceDefined, tolerance of fmi2SetupExperiment and
+ * fmi3EnterInitializationMode): the integrator's relative tolerance from initialization on
+ * (crane_set_relative_tolerance: outside its range a warning and the clamped value). */
+inst_status instance_set_tolerance(instance *inst, const char *fn, int defined, double tolerance);
 inst_status instance_enter_initialization(instance *inst, const char *fn);
 inst_status instance_exit_initialization(instance *inst, const char *fn);
 /* A communication step [t, t + h]; *t_reached is the time of the state afterwards. */

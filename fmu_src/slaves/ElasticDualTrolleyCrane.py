@@ -85,7 +85,11 @@ _PY_TYPE = {"Real": float, "Integer": int, "Boolean": bool}
 _AS_TYPE = tuple(_PY_TYPE[t] for t in _TYPES)  # a stored (float) value as its variable's type
 
 _STATE_MAGIC = b"ElasticDualTrolleyCrane FMU state\n"
-_STATE_VERSION = 1
+# Format 2 ends with the CRC-32 (zlib's) of every byte before it: a corrupt state is refused
+# instead of running on with flipped bits in the parameters or the integrator's data.
+_STATE_VERSION = 2
+_STATE_KEYS = frozenset({"mode", "t0", "tolerance", "model_tolerance", "values", "model_parameters",
+                         "model"})
 _LAYOUT = zlib.crc32("\n".join(f"{n}:{t}" for n, t in zip(_VAR_NAMES, _TYPES)).encode())
 
 _INSTANTIATED, _INITIALIZATION, _STEP, _TERMINATED = "instantiated", "initialization", "step", "terminated"
@@ -126,8 +130,10 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         self._outputs = self._values[_OUT0:_OUT0 + _N_OUT]
         self._mode = _INSTANTIATED
         self._t0 = 0.0
+        self._tolerance = None         # the importer's relative tolerance, None: the core's
         self._model = None
         self._model_parameters = None  # the parameter values self._model was built with
+        self._model_tolerance = None   # and the tolerance
         # pythonfmu numbers variables in the order they are registered: register by value reference
         for vr in range(_N_VARS):
             self.register_variable(_fmi_variable(vr), nested=False)
@@ -228,10 +234,13 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         """Every variable's value as its type (float, int, bool), by value reference."""
         return [as_type(v) for as_type, v in zip(_AS_TYPE, self._values.tolist())]
 
-    def _new_model(self, parameter_values: tuple, t0: float):
+    def _new_model(self, parameter_values: tuple, t0: float, tolerance):
         try:
             params = crane.Parameters.from_fmi(dict(zip(_PARAMETER_NAMES, parameter_values)))
-            return crane.CraneModel(params, t0=t0, warn=False)
+            model = crane.CraneModel(params, t0=t0, warn=False)
+            if tolerance is not None:   # checked, and any clamping logged, at setup
+                self.log(model.equations.set_relative_tolerance(tolerance)[0] + " (the importer's tolerance)")
+            return model
         except crane.ParameterError as e:
             self._fail(f"initialization failed: {e}")
         except crane.SolverError as e:
@@ -242,9 +251,10 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
     def _build_model(self) -> None:
         """Build the model from the current parameters (once; again only if they changed)."""
         parameters = self._parameter_values()
-        if self._model is not None and self._model_parameters == parameters:
+        if self._model is not None and self._model_parameters == parameters \
+                and self._model_tolerance == self._tolerance:
             return
-        model = self._new_model(parameters, self._t0)
+        model = self._new_model(parameters, self._t0, self._tolerance)
         try:
             outputs = model.outputs()
         except crane.SolverError as e:
@@ -253,6 +263,7 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
             bad = [o.name for o, x in zip(_OUTPUTS, outputs) if not math.isfinite(x)]
             self._fail(f"initialization failed: non-finite initial outputs {', '.join(bad)}")
         self._model, self._model_parameters = model, parameters
+        self._model_tolerance = self._tolerance
         self._outputs[:] = outputs
         self._log_warnings(0)
 
@@ -267,7 +278,15 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         if not math.isfinite(start_time):
             self._fail(f"start time {start_time!r} is not finite")
+        if tolerance is not None:   # toleranceDefined: the core's rule (crane_set_relative_tolerance)
+            try:
+                text, clamped = crane.model.relative_tolerance(tolerance)
+            except ValueError as e:
+                self._fail(f"fmi2SetupExperiment: {e}")
+            if clamped:
+                self.log(f"fmi2SetupExperiment: {text}", Fmi2Status.warning)
         self._t0 = float(start_time)
+        self._tolerance = None if tolerance is None else float(tolerance)
 
     def enter_initialization_mode(self):
         self._set_mode(_INITIALIZATION)
@@ -327,13 +346,15 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         return {
             "mode": self._mode,
             "t0": self._t0,
+            "tolerance": self._tolerance,
+            "model_tolerance": self._model_tolerance,
             "values": self._typed_values(),
             "model_parameters": None if self._model is None else list(self._model_parameters),
             "model": None if self._model is None else self._model.get_state(),
         }
 
     def _set_fmu_state(self, state):
-        if not isinstance(state, dict) or set(state) != {"mode", "t0", "values", "model_parameters", "model"}:
+        if not isinstance(state, dict) or set(state) != _STATE_KEYS:
             self._fail("fmi2SetFMUstate: not a state of this FMU")
         try:
             values = np.array(state["values"], dtype=float)
@@ -344,34 +365,45 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         model = None
         if state["model"] is not None:
             parameters = tuple(state["model_parameters"])
-            if self._model is not None and self._model_parameters == parameters:
+            if self._model is not None and self._model_parameters == parameters \
+                    and self._model_tolerance == state["model_tolerance"]:
                 model = self._model  # same parameters: reuse the prepared equations
             else:
-                model = self._new_model(parameters, state["t0"])
+                model = self._new_model(parameters, state["t0"], state["model_tolerance"])
             try:
                 model.set_state(state["model"])
             except (ValueError, RuntimeError) as e:
                 self._fail(f"fmi2SetFMUstate: the model rejected the state: {e}")
         self._t0 = state["t0"]
+        self._tolerance = state["tolerance"]
         self._values[:] = values
         self._model = model
         self._model_parameters = None if model is None else tuple(state["model_parameters"])
+        self._model_tolerance = None if model is None else state["model_tolerance"]
         self._set_mode(state["mode"])
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
-        header = {key: state[key] for key in ("mode", "t0", "values", "model_parameters")}
+        header = {key: state[key] for key in _STATE_KEYS if key != "model"}
         header["version"] = _STATE_VERSION
         header["layout"] = _LAYOUT
         header["has_model"] = state["model"] is not None
         blob = json.dumps(header, allow_nan=True).encode()
-        return _STATE_MAGIC + struct.pack("<Q", len(blob)) + blob + (state["model"] or b"")
+        data = _STATE_MAGIC + struct.pack("<Q", len(blob)) + blob + (state["model"] or b"")
+        return data + struct.pack("<I", zlib.crc32(data))
 
     @staticmethod
     def _fmu_state_from_bytes(data: bytes):
         n = len(_STATE_MAGIC)
-        if data[:n] != _STATE_MAGIC or len(data) < n + 8:
+        data = bytes(data)
+        if data[:n] != _STATE_MAGIC or len(data) < n + 8 + 4:
             raise FmuError("fmi2DeSerializeFMUstate: the bytes are not a serialized state of this FMU")
+        (crc,) = struct.unpack_from("<I", data, len(data) - 4)
+        data = data[:-4]
+        if crc != zlib.crc32(data):
+            raise FmuError(f"fmi2DeSerializeFMUstate: corrupt serialized state: its checksum (CRC-32 "
+                           f"{crc:08x}) does not match its bytes ({zlib.crc32(data):08x}), or it was "
+                           "serialized by another version of this FMU; nothing was restored")
         (size,) = struct.unpack_from("<Q", data, n)
         try:
             header = json.loads(data[n + 8:n + 8 + size])
@@ -382,5 +414,4 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         if header.get("mode") not in (_INSTANTIATED, _INITIALIZATION, _STEP, _TERMINATED):
             raise FmuError("fmi2DeSerializeFMUstate: corrupt serialized state")
         model = bytes(data[n + 8 + size:]) if header["has_model"] else None
-        return {"mode": header["mode"], "t0": header["t0"], "values": header["values"],
-                "model_parameters": header["model_parameters"], "model": model}
+        return {**{key: header[key] for key in _STATE_KEYS if key != "model"}, "model": model}

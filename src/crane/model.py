@@ -48,6 +48,16 @@ def _raise(msg: native.Message, params: Parameters):
     raise SolverError(msg.message)
 
 
+def relative_tolerance(tolerance: float, model=None) -> tuple[str, bool]:
+    """The core's check of an importer's tolerance (and, given a prepared model's struct,
+    its setting there): (the core's text, whether the tolerance was clamped to the range
+    [1e-12, 1e-3]); ValueError if it is not a positive number."""
+    msg = native.Message()
+    if native.lib.crane_set_relative_tolerance(model, float(tolerance), ctypes.byref(msg)):
+        raise ValueError(msg.message)
+    return msg.message, bool(msg.warning)
+
+
 class Equations:
     """The core's prepared equations for one parameter set (statics, tests, linearization)."""
 
@@ -63,6 +73,12 @@ class Equations:
         if native.lib.crane_set_tolerances(self.struct, rtol, atol, h_max):
             raise ValueError(f"solver settings rtol = {rtol}, atol = {atol}, h_max = {h_max} "
                              "must all be > 0")
+
+    def set_relative_tolerance(self, tolerance: float) -> tuple[str, bool]:
+        """An importer's tolerance as the integrator's relative tolerance (the core's rule,
+        crane_set_relative_tolerance: clamped to its range, the absolute tolerance scaled
+        with it); (what was set, whether it was clamped). ValueError if not positive."""
+        return relative_tolerance(tolerance, self.struct)
 
     def static(self, q, pos, vel=(0, 0, 0), acc=(0, 0, 0), qd=None):
         """Mass matrix, generalized force, constraint gradient and value at a state."""

@@ -40,6 +40,7 @@ SIGNATURES = {
     "crane_check_parameters": (_int, [_dbl, _msg]),
     "crane_prepare": (_int, [_void_p, _dbl, _msg]),
     "crane_set_tolerances": (_int, [_void_p, _double, _double, _double]),
+    "crane_set_relative_tolerance": (_int, [_void_p, _double, _msg]),
     "crane_initialize": (_int, [_void_p, _double, _void_p, _msg]),
     "crane_step": (_int, [_void_p, _void_p, _double, _dbl, _dbl, _msg]),
     "crane_outputs": (_int, [_void_p, _void_p, _dbl, _msg]),

@@ -13,8 +13,10 @@ import math
 import re
 import subprocess
 import sys
+import struct
 import textwrap
 import zipfile
+import zlib
 
 import numpy as np
 import pytest
@@ -254,11 +256,13 @@ def test_state_of_another_version_is_refused(md, unzipped):
     slave = instance(md, unzipped)
     before = step(slave, 0.0, DT, (0.02, 0.0, 0.0))
     data = bytearray(slave.serializeFMUstate(slave.getFMUstate()))
-    for offset, words in ((32, "another version of this FMU (state format 2"),   # format version
+    for offset, words in ((32, "another version of this FMU (state format 1"),   # format version
                           (36, "another version of this FMU"),                   # variable layout
                           (0, "not a serialized state of this FMU")):            # magic
         bad = bytearray(data)
         bad[offset] ^= 3
+        # as another build would write it: with its own valid checksum (zlib's CRC-32)
+        bad[-4:] = struct.pack("<I", zlib.crc32(bytes(bad[:-4])))
         LOG.clear()
         fmi_error(slave.deSerializeFMUstate, bytes(bad))
         assert words in logged(ERROR), logged()
