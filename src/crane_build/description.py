@@ -5,7 +5,8 @@ The declaration is the variable tables (``crane.variables``: rows of
 values, descriptions); :func:`fmi2` and :func:`fmi3` write the whole modelDescription from
 those rows: units with
 their SI base units (``deg`` as the display unit of angles), ``min``/``max`` where the model
-enforces a range, start values, ``ModelStructure`` (outputs and initial unknowns). What
+enforces a range, start values, ``ModelStructure`` (outputs and initial unknowns, with
+their ``dependencies``: see :func:`output_dependencies`). What
 differs between the FMUs (the interface element's capabilities, identifiers, log
 categories) is passed in by the builder.
 """
@@ -169,6 +170,45 @@ def _initial_unknowns(variables):
     return [v for v in variables if v.causality == "output" and v.initial in (None, "calculated", "approx")]
 
 
+# --------------------------------------------------------------------------- dependencies
+
+def output_dependencies(variables) -> list:
+    """The knowns an output depends on in step mode: none, for every output of every FMU
+    of the project (crane and controller, FMI 2.0 and 3.0, standalone and pythonfmu).
+
+    Why: these are co-simulation FMUs without direct feedthrough. An input is held over the
+    next communication step; the outputs are computed at the end of a step (doStep) from
+    the state reached, or at initialization, and are only read afterwards. Setting an input
+    without a step changes no output (``tests/fmu/test_dependencies.py`` checks it for
+    each FMU): so ``dependencies=""`` for every output. Without the attribute an importer
+    must assume each output depends on each input, and one that sorts the connection graph
+    (OMSimulator) then finds an algebraic loop in the crane with its controller and
+    iterates. The empty list is the same for every output, so no table restates it."""
+    return []
+
+
+def initial_dependencies(variables) -> list:
+    """The knowns an initial unknown (an output at initialization) depends on: the
+    parameters (``initial="exact"``), never the inputs. The outputs at the start time are
+    those of the initial state, which the parameters determine (the crane's equilibrium, the
+    controller's start values); an input acts only from the first step on. Every parameter
+    is listed: a superset of the true dependencies is what FMI allows, and a smaller one
+    would have to be kept in step with the model by hand."""
+    return [v for v in variables if v.causality == "parameter" and v.initial == "exact"]
+
+
+def _fmi2_dependencies(dependencies, index) -> dict[str, str]:
+    """The attributes of an FMI 2.0 ModelStructure Unknown with these dependencies (listed
+    by ModelVariables index; dependenciesKind omitted: ``dependent``, FMI's default for
+    initial unknowns, and none needed when the list is empty)."""
+    return {"dependencies": " ".join(str(index[d.vr]) for d in dependencies)}
+
+
+def _fmi3_dependencies(dependencies) -> dict[str, str]:
+    """The same for an FMI 3.0 ModelStructure element (by value reference)."""
+    return {"dependencies": " ".join(str(d.vr) for d in dependencies)}
+
+
 # --------------------------------------------------------------------------- FMI 2.0
 
 def fmi2(variables, *, guid: str, meta: dict[str, str], cosimulation: dict[str, str],
@@ -195,10 +235,12 @@ def fmi2(variables, *, guid: str, meta: dict[str, str], cosimulation: dict[str, 
     outputs = ET.SubElement(structure, "Outputs")
     for v in variables:
         if v.causality == "output":
-            ET.SubElement(outputs, "Unknown", index=str(index[v.vr]))
+            ET.SubElement(outputs, "Unknown", index=str(index[v.vr]),
+                          **_fmi2_dependencies(output_dependencies(variables), index))
     initial = ET.SubElement(structure, "InitialUnknowns")
     for v in _initial_unknowns(variables):
-        ET.SubElement(initial, "Unknown", index=str(index[v.vr]))
+        ET.SubElement(initial, "Unknown", index=str(index[v.vr]),
+                      **_fmi2_dependencies(initial_dependencies(variables), index))
     return _finish(root)
 
 
@@ -229,7 +271,9 @@ def fmi3(variables, *, instantiation_token: str, meta: dict[str, str],
     structure = ET.SubElement(root, "ModelStructure")
     for v in variables:
         if v.causality == "output":
-            ET.SubElement(structure, "Output", valueReference=str(v.vr))
+            ET.SubElement(structure, "Output", valueReference=str(v.vr),
+                          **_fmi3_dependencies(output_dependencies(variables)))
     for v in _initial_unknowns(variables):
-        ET.SubElement(structure, "InitialUnknown", valueReference=str(v.vr))
+        ET.SubElement(structure, "InitialUnknown", valueReference=str(v.vr),
+                      **_fmi3_dependencies(initial_dependencies(variables)))
     return _finish(root)
