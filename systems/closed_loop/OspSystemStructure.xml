@@ -5,7 +5,7 @@
   <BaseStepSize>0.01</BaseStepSize>
   <Algorithm>fixedStep</Algorithm>
   <Simulators>
-    <Simulator name="crane" source="../../dist/ElasticDualTrolleyCrane.fmu" />
+    <Simulator name="crane" source="../../dist/standalone/ElasticDualTrolleyCrane.fmu" />
     <Simulator name="controller" source="../../dist/AntiSwayController.fmu">
       <InitialValues>
         <InitialValue variable="mode">

@@ -30,12 +30,16 @@ MEASURED = ("girder.y", "girder.speed", "trolley1.x", "trolley1.speed", "trolley
             "trolley2.speed", "rope1.thetaX", "rope1.thetaY", "rope2.thetaX", "rope2.thetaY",
             "rope1.thetaXRate", "rope1.thetaYRate", "rope2.thetaXRate", "rope2.thetaYRate")
 COMMANDS = ("girder.a", "trolley1.a", "trolley2.a")
-# (from simulator, variable) -> (to simulator, variable): every connection of the loop
-# the shipped system structure file: the baseline girder travel of 6 m under LQR, FMUs from
-# dist/ (python -c "from crane_scenarios import closed_loop; closed_loop.write_shipped()")
-SHIPPED_ARGS = (Path("../../dist/ElasticDualTrolleyCrane.fmu"), Path("../../dist/AntiSwayController.fmu"),
+# The shipped closed loop, one declaration for its OSP file, its SSD and its .ssp archive
+# (closed_loop.ssp): the FMUs as build_fmu.py writes them under dist/ (switching an FMU is
+# one line here), then the baseline girder travel of 6 m under LQR. Regenerate the shipped
+# files from the clone's root with python -c "from crane_scenarios.closed_loop import
+# master, ssp; master.write_shipped(); ssp.write_shipped()".
+SHIPPED_FMUS = {"crane": "standalone/ElasticDualTrolleyCrane.fmu", "controller": "AntiSwayController.fmu"}
+SHIPPED_ARGS = (Path("../../dist") / SHIPPED_FMUS["crane"], Path("../../dist") / SHIPPED_FMUS["controller"],
                 {}, {"mode": 1, "target.y": 6.0, "target.x": 4.0, "limit.aGirder": 0.1,
                      "limit.vGirder": 0.5, "limit.aTrolley": 0.1, "limit.vTrolley": 0.5}, 0.01, 45.0)
+# (from simulator, variable) -> (to simulator, variable): every connection of the loop
 CONNECTIONS = tuple(((CRANE, n), (CONTROLLER, n)) for n in MEASURED) + \
               tuple(((CONTROLLER, n), (CRANE, n)) for n in COMMANDS)
 
@@ -185,22 +189,27 @@ def write_shipped() -> Path:
 
 def run_libcosim(osp_file, duration: float, step: float, t0: float = 0.0) -> np.ndarray:
     """The closed loop in libcosim from a system structure file; same columns as run_fmpy."""
-    from fmpy import read_model_description
-    from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
+
+    execution = CosimExecution.from_osp_config_file(osp_path=str(Path(osp_file).resolve()))
+    return observe_libcosim(execution, duration, step, t0)
+
+
+def observe_libcosim(execution, duration: float, step: float, t0: float = 0.0) -> np.ndarray:
+    """Run a libcosim execution of the closed loop (from any system structure file) and
+    return run_libcosim's columns: every output of the crane (in value-reference order, as
+    its modelDescription lists them), the controller's commands."""
+    from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy._internal import get_last_error_message
 
-    osp_file = Path(osp_file).resolve()
-    sources = {s.get("name"): (osp_file.parent / s.get("source")).resolve()
-               for s in ET.parse(osp_file).getroot().iter(f"{{{OSP_NS}}}Simulator")}
-    crane_md = read_model_description(str(sources[CRANE]))
-    crane_out, ctrl_cols = _columns(crane_md, None)
-    execution = CosimExecution.from_osp_config_file(osp_path=str(osp_file))
     crane_i = execution.slave_index_from_instance_name(CRANE)
     ctrl_i = execution.slave_index_from_instance_name(CONTROLLER)
     ref = lambda i: {v.name.decode(): v.reference for v in execution.slave_variables(i)}
     crane_vr, ctrl_vr = ref(crane_i), ref(ctrl_i)
+    crane_out = [v.name.decode() for v in sorted(execution.slave_variables(crane_i), key=lambda v: v.reference)
+                 if v.causality == CosimVariableCausality.OUTPUT.value]
+    ctrl_cols = [f"controller.{n}" for n in COMMANDS]
     n = int(round(duration / step))
     observer = CosimObserver.create_time_series(buffer_size=n + 10)
     execution.add_observer(observer)
