@@ -140,6 +140,9 @@ int crane_dop853_advance(const crane_model *m, crane_state *s, double t_end, con
 /* stiff.c */
 int crane_radau5_advance(const crane_model *m, crane_state *s, double t_end, const double *acc);
 void crane_choose_method(crane_model *m);
+/* the explicit method's steps per simulated second that its stability limit at the
+ * highest mode demands (omega_max / DOP853_STABILITY); NaN if omega_max is unknown */
+double crane_explicit_steps_per_second(const crane_model *m);
 int crane_too_many_steps(const crane_model *m, const crane_state *s, double t_end,
                          crane_message *msg);
 

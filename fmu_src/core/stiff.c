@@ -293,6 +293,11 @@ void crane_choose_method(crane_model *m)
     }
 }
 
+double crane_explicit_steps_per_second(const crane_model *m)
+{
+    return m->omega_max / DOP853_STABILITY;
+}
+
 /* ------------------------------------------------------- the step budget's message */
 
 /* "rope 1 axial mode 2 (rope.modes, rope1.EA, rope.zeta)": coordinate i in words, with the

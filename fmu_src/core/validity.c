@@ -6,6 +6,7 @@
  * initialization and after every step (warnings, once each; hard limits: the step fails). */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "model.h"
@@ -15,6 +16,8 @@
 #define STRAIN_WARN 0.05    /* rope strain: beyond a steel rope's elastic range */
 #define STRAIN_LIMIT 0.25   /* the loaded length itself is no longer a small change */
 #define SWING_WARN 1.2      /* rad; the hard limit is the core's theta_max (1.5 rad) */
+#define DOP853_EVALUATIONS_PER_STEP 12.5   /* 12 stages and the rejected steps (measured) */
+#define SLOW_EVALUATIONS 2e4   /* per simulated second: 50x real time at ~1 us each (README) */
 
 enum { W_SAG = 1, W_STRAIN = 2, W_SLACK = 8, W_SWING = 32 };   /* bits, per rope << r */
 
@@ -87,6 +90,45 @@ static void warn(crane_message *msg, const char *text)
     msg->warning = 1;
 }
 
+/* A cargo with (almost) no moment of inertia: its tilt, the two ropes stretching against
+ * each other, then has only the ropes' own mass to move, and its frequency, EA / l over a
+ * rope's mass, is far above every other mode (87,000 rad/s for a fuzzed crane with
+ * cargo.J = 0 and a light rope, against 572 rad/s with the inertia of a uniform bar).
+ * Both integrators must resolve it once it is excited (the explicit method by its
+ * stability limit, the stiff one by its accuracy): the run slows by that ratio without any
+ * step failing. The model stays valid (a point mass on a massless bar is a limit of it),
+ * so this is a warning, given when J / d^2 is below the ropes' mass, with the cost and the
+ * fix: it names cargo.J and the frequency a uniform bar's J = m d^2 / 12 would give. */
+static void tilt_inertia_warning(const crane_model *m, crane_message *msg)
+{
+    const double *par = m->par;
+    const double J = par[CRANE_PAR_CARGO_J], d = par[CRANE_PAR_CARGO_D], mp = par[CRANE_PAR_CARGO_M];
+    const double ropes = par[CRANE_PAR_ROPE_MU] * (par[CRANE_PAR_ROPE1_L] + par[CRANE_PAR_ROPE2_L]);
+    if (m->M < 1 || !(J / (d * d) < ropes)) return;
+    double bar[CRANE_NPAR], omega_bar = NAN;
+    memcpy(bar, par, sizeof bar);
+    bar[CRANE_PAR_CARGO_J] = mp * d * d / 12;
+    crane_model *scratch = malloc(crane_model_size());
+    crane_message ignored;
+    if (scratch && crane_prepare(scratch, bar, &ignored) == CRANE_OK) omega_bar = scratch->omega_max;
+    free(scratch);
+    const double steps = crane_explicit_steps_per_second(m);
+    /* only where the tilt is the stiffest mode and costs: a lighter J on a crane whose
+     * stiffest mode stays slow (the lab crane at J = 0: 371 rad/s) warrants no word */
+    if (!(omega_bar < m->omega_max / 2 && steps * DOP853_EVALUATIONS_PER_STEP > SLOW_EVALUATIONS))
+        return;
+    char text[800];
+    snprintf(text, sizeof text, "warning: cargo.J = %g kg.m2 gives the cargo's tilt less inertia "
+             "(cargo.J / cargo.d^2 = %.3g kg) than the ropes' own mass (%.3g kg): the crane's "
+             "stiffest mode is at %.3g rad/s, so the integrators need about %.3g steps and %.3g "
+             "model evaluations per simulated second (the explicit method's stability limit; "
+             "beyond %g the run is slower than 50x real time at 1 us per evaluation); with cargo.J = cargo.m cargo.d^2 / 12 "
+             "= %.3g kg.m2 (a uniform bar) the stiffest mode would be at %.3g rad/s: give "
+             "cargo.J the cargo's moment of inertia", J, J / (d * d), ropes, m->omega_max, steps,
+             steps * DOP853_EVALUATIONS_PER_STEP, SLOW_EVALUATIONS, mp * d * d / 12, omega_bar);
+    warn(msg, text);
+}
+
 int crane_check_range_initial(const crane_model *m, crane_state *s, crane_message *msg)
 {
     const double *par = m->par;
@@ -124,6 +166,7 @@ int crane_check_range_initial(const crane_model *m, crane_state *s, crane_messag
             warned |= W_SWING << r;
         }
     }
+    tilt_inertia_warning(m, msg);
     s->warned = warned;
     return CRANE_OK;
 }
