@@ -19,7 +19,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.simulation import apply_start_values, instantiate_fmu
 
 import crane
-from fmi_support import LOG, fmi3_logger, logged, route_fmi2_log
+from support.fmi import LOG, fmi3_logger, logged, route_fmi2_log
 
 IN_VR = [i.vr for i in crane.INPUTS]
 OUT_VR = [o.vr for o in crane.OUTPUTS]

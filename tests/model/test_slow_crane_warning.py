@@ -58,7 +58,7 @@ def test_the_standalone_fmu_warns_at_initialization(standalone_fmu, tmp_path):
     from fmpy import extract, read_model_description
     from fmpy.simulation import apply_start_values, instantiate_fmu
 
-    from fmi_support import LOG, logged, route_fmi2_log
+    from support.fmi import LOG, logged, route_fmi2_log
 
     route_fmi2_log()
     md = read_model_description(str(standalone_fmu))
