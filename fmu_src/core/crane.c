@@ -113,29 +113,27 @@ int crane_step(const crane_model *m, crane_state *s, double t_end, const double 
     crane_clear_message(msg);
     int status = check_step(m, s, t_end, acc, msg);
     if (status) return status;
+    /* the state is advanced in place; on failure it is put back from this copy of the
+     * bytes the method uses (one copy per step, not two: a step seldom fails) */
     const int stiff = s->method == CRANE_STIFF;
-    crane_state w;
-    if (stiff) {
-        w = *s;
-        status = crane_radau5_advance(m, &w, t_end, acc);
+    const size_t used = stiff ? sizeof *s : CRANE_STATE_EXPLICIT(m);
+    crane_state before;
+    memcpy(&before, s, used);
+    status = stiff ? crane_radau5_advance(m, s, t_end, acc) : crane_dop853_advance(m, s, t_end, acc);
+    if (status == CRANE_TOO_MANY_STEPS) {
+        status = crane_too_many_steps(m, s, t_end, msg);   /* at the step size reached */
+    } else if (status) {
+        status = crane_fail(msg, status, -1, "integration from t = %.6g s to %.6g s failed: %s",
+                            before.t, t_end, crane_status_text(status));
     } else {
-        memcpy(&w, s, CRANE_STATE_HEAD);   /* DOP853 has no use for the stiff part */
-        status = crane_dop853_advance(m, &w, t_end, acc);
+        memcpy(s->acc, acc, sizeof s->acc);
+        double tmp[CRANE_NOUT];
+        if (!(status = crane_outputs(m, s, tmp, msg))
+            && !(status = crane_check_range_step(m, s, tmp, msg)))
+            memcpy(out, tmp, sizeof tmp);
     }
-    if (status == CRANE_TOO_MANY_STEPS) return crane_too_many_steps(m, &w, t_end, msg);
-    if (status)
-        return crane_fail(msg, status, -1, "integration from t = %.6g s to %.6g s failed: %s",
-                          s->t, t_end, crane_status_text(status));
-    memcpy(w.acc, acc, sizeof w.acc);
-    double tmp[CRANE_NOUT];
-    if ((status = crane_outputs(m, &w, tmp, msg))) return status;
-    if ((status = crane_check_range_step(m, &w, tmp, msg))) return status;
-    memcpy(out, tmp, sizeof tmp);
-    if (stiff)
-        *s = w;
-    else
-        memcpy(s, &w, CRANE_STATE_HEAD);
-    return CRANE_OK;
+    if (status) memcpy(s, &before, used);
+    return status;
 }
 
 int crane_check_state(const crane_model *m, const crane_state *s, crane_message *msg)
@@ -143,7 +141,10 @@ int crane_check_state(const crane_model *m, const crane_state *s, crane_message 
     crane_clear_message(msg);
     if (s->n_check != m->n || !(s->method == CRANE_EXPLICIT || s->method == CRANE_STIFF)
         || !isfinite(s->t) || !crane_all_finite(s->y, 2 * m->n)
-        || !crane_all_finite(s->drv, 6) || !crane_all_finite(s->acc, 3))
+        || !crane_all_finite(s->drv, 6) || !crane_all_finite(s->acc, 3)
+        || (s->dp.valid != 0 && !(s->dp.t >= s->t && isfinite(s->dp.t)
+                                 && (s->dp.t == s->t || (s->dp.dense_h > 0
+                                     && s->dp.dense_t0 <= s->t && s->dp.t == s->dp.dense_t0 + s->dp.dense_h)))))
         return crane_fail(msg, CRANE_BAD_STATE, -1,
                           "not a state of this crane (it was saved by a crane with other "
                           "parameters, or is corrupt)");

@@ -68,6 +68,31 @@ struct crane_model {
 enum { CRANE_EXPLICIT = 1, CRANE_STIFF = 2 };   /* solver.method (0: chosen by the core) */
 #define RADAU5_THET 0.01         /* Jacobian reuse (radau5.h): refreshed below this contraction */
 
+/* The explicit method's own step, which runs ahead of the communication time while the
+ * inputs are held (README, "Integrator"): the state's (t, y) is then served from the dense
+ * output of the step [dense_t0, t] that covers it. Part of the state, so a restored state
+ * repeats the same steps. Component ny of f and dense is the multiplier (its integral in
+ * dense), so the outputs at an interpolated point need no evaluation. */
+typedef struct {
+    double valid;                /* nonzero: (t, y) is the integrator's point, else the state's */
+    double t;                    /* the integrator's time (>= the state's) */
+    double y[MAXY];
+    double f[MAXY + 1];          /* f and the multiplier at (t, y), if f_valid */
+    double f_valid;
+    double seg_t0, seg_drv0[6];  /* the drives' reference: where the inputs last changed */
+    double held;                 /* communication points in a row with unchanged inputs */
+    double gate;                 /* held points needed before a step may cross a point */
+    double err_old;              /* the last accepted step's error (step control) */
+    /* the lower-order pairs (Bogacki-Shampine 3(2), Dormand-Prince 5(4); dop853.c): each
+     * one's proposed step, the intervals until it is tried again while it does not fit,
+     * and that wait after its last failed try */
+    double low_h[2], low_wait[2], low_back[2];
+    double dense_t0, dense_h;    /* the step [dense_t0, dense_t0 + dense_h] = [., t] */
+    /* its interpolant, 8 rows of ny + 1 (y_old, then F0..F6 in scipy's form), packed: last,
+     * so that a copy of a state need not go beyond what its crane uses */
+    double dense[8 * (MAXY + 1)];
+} dop853_state;
+
 struct crane_state {
     double t;
     double y[MAXY];              /* q then q' */
@@ -86,10 +111,13 @@ struct crane_state {
     double n_check;              /* the model's n, to recognise a state of another model */
     double method;               /* CRANE_EXPLICIT or CRANE_STIFF: the model's, at initialization */
     double warned;               /* the range warnings given so far (validity.c's bits) */
+    dop853_state dp;             /* the explicit integrator's own step (dop853.c) */
     radau5_state r5;             /* the stiff integrator's (last: DOP853 never copies it) */
 };
-/* the part of a state DOP853 uses (everything before r5) */
-#define CRANE_STATE_HEAD offsetof(crane_state, r5)
+/* the bytes of a state the explicit method uses: everything before r5, and of its dense
+ * output the rows of this crane's size */
+#define CRANE_STATE_EXPLICIT(m) \
+    (offsetof(crane_state, dp.dense) + 8 * (size_t)(2 * (m)->n + 1) * sizeof(double))
 
 /* One column of a rope's Jacobian: dr(s)/dq_c = (kappa_c . f(s)) u_c, f the arc-length
  * basis. kappa_c is a unit vector of the basis (kind >= 0) or, for the swing angles,
