@@ -17,10 +17,19 @@ back to 0 over 30-34 s, from equilibrium; undamped, and once more with the
 structural damping of a welded steel girder (girder.zeta = 0.02) and a wire rope
 (rope.zeta = 0.05), an extra row.
 
-    python benchmarks/bench_stiff.py [--budget SECONDS] [--only NAME]
+    python benchmarks/bench_stiff.py [--budget SECONDS] [--only NAME] [--dt SECONDS]
+                                     [--results FILE]
+
+--dt sets the communication step (default 10 ms; the drives keep their 10-ms corners). The
+table is printed and appended, with machine, date and load, to --results (default
+benchmarks/results/bench_stiff.txt).
 """
 import argparse
+import datetime
+import os
+import platform
 import time
+from pathlib import Path
 
 from crane import CraneModel, Parameters
 from crane.profiles import AdamsSteps, Trapezoid, step_accelerations
@@ -47,14 +56,15 @@ CRANES = {
 }
 
 
-def run(params, drive, budget):
-    """(simulated seconds, wall seconds, model) of a 60-s run, stopped after budget s."""
+def run(params, drive, budget, dt=DT):
+    """(simulated seconds, wall seconds, model) of a 60-s run at communication step dt,
+    stopped after budget s."""
     accel = step_accelerations(DT, girder=drive)
     model = CraneModel(params)
-    steps = int(round(T_END / DT))
+    steps = int(round(T_END / dt))
     start = time.perf_counter()
     for i in range(steps):
-        model.advance((i + 1) * DT, accel(i * DT))
+        model.advance((i + 1) * dt, accel(i * dt))
         if time.perf_counter() - start > budget:
             break
     wall = time.perf_counter() - start
@@ -66,29 +76,42 @@ def main():
     parser.add_argument("--budget", type=float, default=20.0,
                         help="wall seconds per run before it is stopped (default 20)")
     parser.add_argument("--only", help="run only the cranes whose name contains this")
+    parser.add_argument("--dt", type=float, default=DT, help="communication step (s)")
+    parser.add_argument("--results", type=Path,
+                        default=Path(__file__).resolve().parent / "results" / "bench_stiff.txt")
     args = parser.parse_args()
-    print(f"{'crane':34s} {'N,M':>5s} {'|l|max 1/s':>11s} {'auto picks':>10s} "
-          f"{'explicit x rt':>14s} {'auto x rt':>10s} {'speed-up':>9s} {'stiff x rt':>11s}")
+    load = os.getloadavg()
+    lines = [f"bench_stiff {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
+             f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores), load "
+             f"{load[0]:.2f} at the start; communication step {args.dt * 1e3:g} ms",
+             f"{'crane':34s} {'N,M':>5s} {'|l|max 1/s':>11s} {'auto picks':>10s} "
+             f"{'explicit x rt':>14s} {'auto x rt':>10s} {'speed-up':>9s} {'stiff x rt':>11s}"]
+    print("\n".join(lines))
     for name, (p, drive) in CRANES.items():
         if args.only and args.only not in name:
             continue
-        t_exp, wall_exp, _ = run(p.replace(solver_method=1, max_steps=10**9), drive, args.budget)
-        t_auto, wall_auto, model = run(p.replace(solver_method=0), drive, args.budget)
+        t_exp, wall_exp, _ = run(p.replace(solver_method=1, max_steps=10**9), drive, args.budget, args.dt)
+        t_auto, wall_auto, model = run(p.replace(solver_method=0), drive, args.budget, args.dt)
         solver = model.equations.solver()
         method, omega = solver["method"], solver["omega_max"]
         rt_exp, rt_auto = t_exp / wall_exp, t_auto / wall_auto
         stiff = "(auto)"
         if method == "explicit":
-            t_stiff, wall_stiff, _ = run(p.replace(solver_method=2), drive, args.budget)
+            t_stiff, wall_stiff, _ = run(p.replace(solver_method=2), drive, args.budget, args.dt)
             stiff = f"{t_stiff / wall_stiff:.3g}"
         partial = "" if t_exp >= T_END - 1e-9 else f" ({t_exp:.3g} s)"
-        print(f"{name:34s} {p.n_girder:>2d},{p.n_rope:<2d} {omega:11.4g} "
-              f"{method:>10s} {rt_exp:10.3g}{partial:4s} {rt_auto:10.3g} {rt_auto / rt_exp:9.3g} "
-              f"{stiff:>11s}")
-    print("|l|max: the highest eigenvalue the core estimates; x rt: simulated seconds per wall "
-          "second (60 s at 10-ms steps, direct solve); (t s): the explicit run was stopped after "
-          "--budget seconds of wall time at t; stiff: solver.method = 2, where the automatic "
-          "choice is the explicit method")
+        lines.append(f"{name:34s} {p.n_girder:>2d},{p.n_rope:<2d} {omega:11.4g} "
+                     f"{method:>10s} {rt_exp:10.3g}{partial:4s} {rt_auto:10.3g} {rt_auto / rt_exp:9.3g} "
+                     f"{stiff:>11s}")
+        print(lines[-1])
+    lines.append(f"load {os.getloadavg()[0]:.2f} at the end. |l|max: the highest eigenvalue the "
+                 "core estimates; x rt: simulated seconds per wall second (60 s, direct solve); "
+                 "(t s): the explicit run was stopped after --budget seconds of wall time at t; "
+                 "stiff: solver.method = 2, where the automatic choice is the explicit method")
+    print(lines[-1])
+    args.results.parent.mkdir(parents=True, exist_ok=True)
+    with args.results.open("a") as f:
+        f.write("\n".join(lines) + "\n\n")
 
 
 if __name__ == "__main__":

@@ -3,9 +3,10 @@
  * of the per-step overhead. Usage:
  *   core_steps DT T_END INPUTS [name=value ...]
  * DT communication step (s), T_END run length (s), INPUTS "held" (the paper's girder
- * travel: accelerations piecewise constant, corners on the 10-ms grid) or "changing" (the
+ * travel: accelerations piecewise constant, corners on the 10-ms grid), "changing" (the
  * same plus a small ripple, so every communication point has new inputs, as in a closed
- * loop). Parameters by FMI name. Prints one line of key=value pairs. Environment: RTOL,
+ * loop) or "industrial" (the industrial crane's girder travel of bench_stiff.py: 0 -> 0.5
+ * m/s over 0-4 s, cruise, back to 0 over 30-34 s). Parameters by FMI name. Prints one line of key=value pairs. Environment: RTOL,
  * ATOL the integrator's tolerances (else the core's defaults); DUMP a file that receives
  * every output every 10 ms (one line each, %.17g), for accuracy comparisons. */
 #define _POSIX_C_SOURCE 199309L   /* clock_gettime */
@@ -33,6 +34,12 @@ static int set_parameter(double *par, const char *arg)
 /* the paper's girder travel: 0 -> 0.133 m/s over 15 s, cruise, back to 0 at 60 s */
 static void inputs(double t, int changing, double *acc)
 {
+    if (changing == 2) {   /* industrial */
+        const double k = floor(t * 100 + 1e-9);
+        acc[0] = k < 400 ? 0.125 : k < 3000 ? 0 : k < 3400 ? -0.125 : 0;
+        acc[1] = acc[2] = 0;
+        return;
+    }
     const double a = 0.133 / 15.0;
     const double k = floor(t * 100 + 1e-9);   /* the 10-ms grid */
     acc[0] = k < 1500 ? a : k < 4500 ? 0 : k < 6000 ? -a : 0;
@@ -47,7 +54,7 @@ int main(int argc, char **argv)
         return 2;
     }
     const double dt = atof(argv[1]), t_end = atof(argv[2]);
-    const int changing = !strcmp(argv[3], "changing");
+    const int changing = !strcmp(argv[3], "changing") ? 1 : !strcmp(argv[3], "industrial") ? 2 : 0;
     double par[CRANE_NPAR];
     for (int i = 0; i < CRANE_NPAR; i++) par[i] = CRANE_PARAMETERS[i].start;
     for (int i = 4; i < argc; i++)
@@ -89,8 +96,9 @@ int main(int argc, char **argv)
     crane_stats(s, st);
     crane_solver_info(m, info);
     printf("dt=%g t_end=%g inputs=%s method=%.0f steps=%ld wall=%.6f realtime=%.1f nfev=%.0f "
-           "nstep=%.0f nreject=%.0f nfev_per_s=%.1f us_per_step=%.3f check=%.17g\n",
-           dt, t_end, argv[3], info[0], steps, wall, t_end / wall, st[0], st[1], st[2],
+           "nstep=%.0f nreject=%.0f njac=%.0f ndec=%.0f nsol=%.0f nfev_per_s=%.1f us_per_step=%.3f "
+           "check=%.17g\n",
+           dt, t_end, argv[3], info[0], steps, wall, t_end / wall, st[0], st[1], st[2], st[4], st[5], st[6],
            st[0] / t_end, 1e6 * wall / steps, sum);
     return 0;
 }

@@ -144,7 +144,7 @@ int crane_check_state(const crane_model *m, const crane_state *s, crane_message 
         || !crane_all_finite(s->drv, 6) || !crane_all_finite(s->acc, 3)
         || (s->dp.valid != 0 && !(s->dp.t >= s->t && isfinite(s->dp.t)
                                  && (s->dp.t == s->t || (s->dp.dense_h > 0
-                                     && s->dp.dense_t0 <= s->t && s->dp.t == s->dp.dense_t0 + s->dp.dense_h)))))
+                                     && s->dp.dense_t0 <= s->t)))))
         return crane_fail(msg, CRANE_BAD_STATE, -1,
                           "not a state of this crane (it was saved by a crane with other "
                           "parameters, or is corrupt)");

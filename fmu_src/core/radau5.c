@@ -392,6 +392,15 @@ static double error_norm(const radau5_problem *p, radau5_state *s, const iterati
     return isfinite(err) ? err : INFINITY;
 }
 
+void radau5_dense(const radau5_state *s, int n, double t_new, const double *y_new, double t,
+                  double *y)
+{
+    const double x = 1 + (t - t_new) / s->h_old;
+    const double d1 = x - 1, d2 = x * x - 1, d3 = x * x * x - 1;
+    for (int i = 0; i < n; i++)
+        y[i] = y_new[i] + s->cont[0][i] * d1 + s->cont[1][i] * d2 + s->cont[2][i] * d3;
+}
+
 /* ---------------------------------------------------------------- integration */
 
 int radau5_integrate(const radau5_problem *p, radau5_state *s, double *t_io, double *y_io,
@@ -430,8 +439,12 @@ int radau5_integrate(const radau5_problem *p, radau5_state *s, double *t_io, dou
         h = fmin(h, h_max);
         int last = 0;
         double hs = h;
-        if (t + 1.01 * hs >= t_end) { hs = t_end - t; last = 1; }
-        else if (t + 2 * hs > t_end) hs = 0.5 * (t_end - t);   /* two equal steps, no sliver */
+        if (t + 1.01 * hs >= t_end && (!p->cross || t + 0.99 * hs <= t_end)) {
+            hs = t_end - t;
+            last = 1;
+        } else if (!p->cross && t + 2 * hs > t_end) {
+            hs = 0.5 * (t_end - t);   /* two equal steps, no sliver */
+        }
         if (hs <= 10 * UROUND * fabs(t)) {
             if (!last) return RADAU5_STEP_UNDERFLOW;
             for (int i = 0; i < n; i++) y[i] += hs * s->f0[i];   /* t_end within round-off */
@@ -527,6 +540,7 @@ int radau5_integrate(const radau5_problem *p, radau5_state *s, double *t_io, dou
         } else if (hnew / hs >= 1 && hnew / hs <= 1.2) {
             hnew = hs;           /* keep the factorization */
         }
+        s->h_dyn = hnew;
         if (last) {
             /* a step shortened to land on t_end says nothing about the step the dynamics
              * allow: keep the longer proposal unless the error asks for less */
@@ -534,8 +548,12 @@ int radau5_integrate(const radau5_problem *p, radau5_state *s, double *t_io, dou
             break;
         }
         h = hnew;
+        if (t > t_end) {   /* crossed (p->cross) */
+            s->h = hnew;
+            break;
+        }
     }
-    *t_io = t_end;
+    *t_io = t > t_end ? t : t_end;
     memcpy(y_io, y, (size_t)n * sizeof(double));
     return RADAU5_OK;
 }

@@ -14,7 +14,8 @@
  * is 22 times stricter than radau5.f's).
  *
  * Each call integrates from t to exactly t_end: no step crosses t_end, so an input that
- * jumps there is never integrated across. A call takes at most max_steps steps (accepted
+ * jumps there is never integrated across; unless the problem allows its last step to
+ * cross (cross), for inputs that are known not to jump there. A call takes at most max_steps steps (accepted
  * and rejected); then it fails with RADAU5_TOO_MANY_STEPS.
  *
  * The persistent state (radau5_state) is plain bytes: copying it and (t, y) repeats a
@@ -58,6 +59,9 @@ typedef struct {
     double thet;        /* Jacobian reuse: refreshed when Newton contracts slower than this
                          * (Hairer's WORK(3); 0: his default 0.001; larger for costly f) */
     long max_steps;     /* most steps per call (accepted and rejected) */
+    int cross;          /* nonzero: the last step may end past t_end (it is then not
+                         * shortened to land there); the call returns with *t >= t_end and
+                         * radau5_dense serves the points within the last step */
     radau5_rhs f;
     radau5_accept accept;   /* NULL: none */
     void *ctx;
@@ -73,6 +77,8 @@ typedef struct {
     double jac[RADAU5_JMAX];       /* df_i/dy_j, rows i = m1..n-1, row-major, if jac_valid */
     double naccept, nreject, nfev, njac, ndec, nsol;   /* counters, all calls */
     double last_h;                 /* size of the last step taken (s) */
+    double h_dyn;                  /* the step the last step's error allows, even where
+                                    * that step was shortened to land on t_end */
     int f0_valid, cont_valid, jac_valid, pad;
 } radau5_state;
 
@@ -82,6 +88,11 @@ void radau5_reset(radau5_state *s);
 /* The caller's f changed (e.g. an input jumped): f0 is re-evaluated; the Jacobian is kept
  * (the iteration refreshes it if it no longer serves). */
 void radau5_inputs_changed(radau5_state *s);
+
+/* y at time t within the last accepted step, which ended at t_new with y_new (n values),
+ * from its collocation polynomial (order 3 in t; radau5.f's CONTR5). */
+void radau5_dense(const radau5_state *s, int n, double t_new, const double *y_new, double t,
+                  double *y);
 
 /* Integrate y from *t to t_end. On success *t = t_end. On failure *t and y are unchanged and
  * s holds the state reached so far (the caller restores a copy for a clean retry). */

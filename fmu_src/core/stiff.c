@@ -59,16 +59,55 @@ static int crane_code(int status)
     }
 }
 
-/* Integrate s to t_end under acc with RADAU5. On failure s may hold a changed Jacobian and
- * step size (the caller restores its copy). */
+/* The inputs changed at the state's point (or the integrator has no point of its own
+ * yet): restart there, as dop853.c does; a step that had crossed the point was lost. */
+static int restart(call *c, crane_state *s, int held)
+{
+    dop853_state *d = &s->dp;
+    const int ny = 2 * c->m->n;
+    const int ahead = d->valid != 0 && d->t > s->t;
+    if (ahead) d->gate = fmin(1024, 2 * fmax(1, d->gate));
+    d->valid = 1;
+    d->t = s->t;
+    memcpy(d->y, s->y, (size_t)ny * sizeof(double));
+    d->seg_t0 = s->t;
+    memcpy(d->seg_drv0, s->drv, sizeof d->seg_drv0);
+    d->dense_h = 0;
+    d->held = 0;
+    if (!held) radau5_inputs_changed(&s->r5);
+    if (!ahead) return CRANE_OK;
+    /* an interpolated point: its f is not the integrator's, its polynomial not this one's;
+     * onto the constraint, as after a step */
+    radau5_inputs_changed(&s->r5);
+    s->r5.cont_valid = 0;
+    memcpy(c->drv0, d->seg_drv0, sizeof c->drv0);
+    c->t0 = d->seg_t0;
+    int moved = 0;
+    return accepted(c, d->t, d->y, &moved);
+}
+
+/* Integrate s to t_end under acc with RADAU5. While the inputs are held the last step may
+ * cross t_end (as DOP853's, dop853.c) and the state at t_end is then the collocation
+ * polynomial's, with one evaluation there for its accelerations. On failure s may hold a
+ * changed Jacobian and step size (the caller restores its copy). */
 int crane_radau5_advance(const crane_model *m, crane_state *s, double t_end, const double *acc)
 {
+    dop853_state *d = &s->dp;
+    const size_t ny = 2 * (size_t)m->n;
     call c;
     c.m = m;
-    memcpy(c.drv0, s->drv, sizeof c.drv0);
     memcpy(c.acc, acc, sizeof c.acc);
-    c.t0 = s->t;
     c.last_t = NAN;
+    const int held = s->f_valid != 0 && crane_same_acc(acc, s->acc_end);
+    int status;
+    if (!held || d->valid == 0) {
+        if ((status = restart(&c, s, held))) return status;
+    } else {
+        if (d->t > s->t) d->gate = fmax(1, 0.5 * d->gate);   /* a crossing served a point */
+        d->held++;
+    }
+    memcpy(c.drv0, d->seg_drv0, sizeof c.drv0);
+    c.t0 = d->seg_t0;
     radau5_problem p;
     memset(&p, 0, sizeof p);
     p.n = 2 * m->n;
@@ -79,33 +118,51 @@ int crane_radau5_advance(const crane_model *m, crane_state *s, double t_end, con
     p.h_max = m->h_max;
     p.thet = RADAU5_THET;
     p.max_steps = (long)m->max_steps;
+    /* Crossing costs one evaluation at each point inside a step (the outputs'
+     * accelerations) and saves the steps shortened to land on the points (7-8 evaluations
+     * each): it pays where a step spans two intervals or more. Where several steps fit
+     * into one interval, the last two are split evenly instead, and crossing there
+     * measured 15 % more evaluations (more Newton iterations). */
+    p.cross = held && d->held >= fmax(1, d->gate) && s->r5.h_dyn > 2 * (t_end - d->t);
     p.f = rhs;
     p.accept = accepted;
     p.ctx = &c;
-    if (!(s->f_valid != 0 && crane_same_acc(acc, s->acc_end))) radau5_inputs_changed(&s->r5);
-    double t = s->t;
-    const double acc0 = s->r5.naccept, rej0 = s->r5.nreject, nfev0 = s->r5.nfev;
-    int status = crane_code(radau5_integrate(&p, &s->r5, &t, s->y, t_end));
-    s->nstep += s->r5.naccept - acc0;
-    s->nreject += s->r5.nreject - rej0;
-    s->nfev += s->r5.nfev - nfev0;
-    s->h = s->r5.h;
-    if (status) return status;
+    if (d->t < t_end) {
+        double t = d->t;
+        const double acc0 = s->r5.naccept, rej0 = s->r5.nreject, nfev0 = s->r5.nfev;
+        status = crane_code(radau5_integrate(&p, &s->r5, &t, d->y, t_end));
+        s->nstep += s->r5.naccept - acc0;
+        s->nreject += s->r5.nreject - rej0;
+        s->nfev += s->r5.nfev - nfev0;
+        s->h = s->r5.h;
+        if (status) return status;
+        if (t > t_end) {
+            d->dense_h = s->r5.h_old;
+            d->dense_t0 = t - d->dense_h;
+        }
+        d->t = t;
+    }
     double pos[3], vel[3];
     crane_drives_at(c.drv0, acc, t_end - c.t0, pos, vel);
     for (int i = 0; i < 3; i++) { s->drv[2 * i] = pos[i]; s->drv[2 * i + 1] = vel[i]; }
     s->t = t_end;
     /* f and the multiplier at the end, for the outputs and the next call: the integrator's
      * last evaluation if it was there (it usually is), else one more */
-    const size_t ny = 2 * (size_t)m->n;
-    if (s->r5.f0_valid && c.last_t == t_end && !memcmp(c.last_y, s->y, ny * sizeof(double))) {
-        memcpy(s->f_end, s->r5.f0, ny * sizeof(double));
-        s->lam_end = c.last_lambda;
+    if (d->t == t_end) {
+        memcpy(s->y, d->y, ny * sizeof(double));
+        if (s->r5.f0_valid && c.last_t == t_end && !memcmp(c.last_y, s->y, ny * sizeof(double))) {
+            memcpy(s->f_end, s->r5.f0, ny * sizeof(double));
+            s->lam_end = c.last_lambda;
+            memcpy(s->acc_end, acc, sizeof s->acc_end);
+            s->f_valid = 1;
+            return CRANE_OK;
+        }
     } else {
-        status = crane_rhs(m, c.drv0, acc, t_end - c.t0, s->y, s->f_end, &s->lam_end, &c.k);
-        s->nfev++;
-        if (status) return status;
+        radau5_dense(&s->r5, (int)ny, d->t, d->y, t_end, s->y);
     }
+    status = crane_rhs(m, c.drv0, acc, t_end - c.t0, s->y, s->f_end, &s->lam_end, &c.k);
+    s->nfev++;
+    if (status) return status;
     memcpy(s->acc_end, acc, sizeof s->acc_end);
     s->f_valid = 1;
     return CRANE_OK;

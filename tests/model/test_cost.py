@@ -144,3 +144,46 @@ def test_simulate_at_ten_milliseconds_matches_a_tight_reference():
         err = np.abs(got[name] - ref[name]).max() / np.ptp(ref[name])
         assert err < 1e-6, name
     assert np.abs(got["constraintResidual"]).max() < 1e-9
+
+
+STEEL = Parameters(theta_x1=0.05, theta_x2=0.05, EA1=1e9, EA2=1e9)   # the stiff method's
+
+
+def test_the_stiff_method_crosses_points_where_its_step_spans_several():
+    """the lab crane with steel ropes (RADAU5, its own step ~10 ms): at 1-ms points with
+    held inputs it keeps its step and serves the points from its collocation polynomial;
+    against the explicit method at rtol 1e-10 as closely as at 10 ms"""
+    from crane import Equations
+    assert Equations(STEEL).solver()["method"] == "stiff"
+    t_end = 1.0
+    ref, _ = run(STEEL.replace(solver_method=1, max_steps=10**9), 0.01, held, t_end,
+                 rtol=1e-10, atol=1e-12)
+    coarse, c_stats = run(STEEL, 0.01, held, t_end)
+    fine, f_stats = run(STEEL, 0.001, held, t_end)
+    print(f"steel rope, steps: 10 ms {c_stats['nstep']}, 1 ms {f_stats['nstep']}; "
+          f"evaluations {c_stats['nfev']}, {f_stats['nfev']}")
+    assert f_stats["nstep"] < 0.2 * round(t_end / 0.001)
+    assert f_stats["nfev"] < 0.5 * 4 * round(t_end / 0.001)   # clipped: ~4 a point
+    angles = [OUTPUT_NAMES.index(f"rope{r}.theta{a}") for r in (1, 2) for a in "XY"]
+    for got in (coarse, fine):
+        assert np.abs(got[:, angles] - ref[:, angles]).max() < 2.1e-9
+    z = OUTPUT_NAMES.index("cargo.z")
+    assert np.abs(fine[:, z] - ref[:, z]).max() < 3e-9
+
+
+def test_restored_stiff_state_between_internal_steps_repeats_bit_for_bit():
+    model = CraneModel(STEEL)
+    dt = 0.001
+    for k in range(23):
+        model.advance((k + 1) * dt, held(k * dt))
+    saved = model.get_state()
+    first = []
+    for k in range(23, 120):
+        model.advance((k + 1) * dt, held(k * dt) if k < 90 else changing(k * dt))
+        first.append(model.outputs())
+    model.set_state(saved)
+    again = []
+    for k in range(23, 120):
+        model.advance((k + 1) * dt, held(k * dt) if k < 90 else changing(k * dt))
+        again.append(model.outputs())
+    assert np.array_equal(np.array(first), np.array(again))

@@ -1,0 +1,128 @@
+"""Benchmark: what a communication step costs (issue 19), the standalone FMU (FMI 2.0) in a
+C host (tests/c_host/standalone_host2.c), all rows in one run.
+
+    python benchmarks/bench_cost.py [--out DIR] [--repeat N] [--compare FMU] [--results FILE]
+
+Rows, 60 s of the paper's baseline crane under its girder travel (0 -> 0.133 m/s over
+0-15 s, cruise, back to 0 at 60 s, from equilibrium):
+
+- 10 ms, the inputs held over each step (they change at 2 of 6,000 points);
+- 1 ms, the same scripted inputs (held between their corners);
+- 1 ms, closed-loop-like: the same plus a ripple of 1e-3 m/s2 * sin(7 t), so the inputs
+  change at every point, as a controller's would.
+
+Per row: the host's own clock around its step loop (fmi2SetReal of the 3 inputs,
+fmi2DoStep, fmi2GetReal of every output), best of N; the real-time factor; the ratio to
+the 10-ms row. With --compare, the same rows for another build of the FMU (e.g. one built
+from an older commit) in the same run, and the speed-up against it. The numbers are
+printed and written, with machine, date and load, to --results (default
+benchmarks/results/bench_cost.txt). Asserts nothing.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+for p in (ROOT, ROOT / "fmu_src", ROOT / "src", ROOT / "tests"):
+    if str(p) not in sys.path:
+        sys.path.insert(0, str(p))
+
+import build_fmu  # noqa: E402
+from fmpy import extract, read_model_description  # noqa: E402
+from standalone_support import (GIRDER_TRAVEL, INPUT_NAMES, OUTPUT_NAMES, accel_of,  # noqa: E402
+                                compile_linux_host, parse_host, write_inputs)
+
+T_END = 60.0
+ROWS = (("10 ms, inputs held", 0.01, False), ("1 ms, scripted inputs", 0.001, False),
+        ("1 ms, inputs changed at every point", 0.001, True))
+
+
+def inputs(dt: float, ripple: bool) -> np.ndarray:
+    accel = accel_of(GIRDER_TRAVEL)
+    rows = []
+    for k in range(round(T_END / dt)):
+        a = list(accel(k * dt))
+        if ripple:
+            a[0] += 1e-3 * math.sin(7.0 * k * dt)
+        rows.append(a)
+    return np.array(rows)
+
+
+def host_args(md, folder, csv, dt) -> list[str]:
+    by_name = {v.name: v for v in md.modelVariables}
+    return ["--dir", folder, "--id", md.coSimulation.modelIdentifier, "--token", md.guid,
+            "--outputs", ",".join(str(by_name[n].valueReference) for n in OUTPUT_NAMES),
+            "--inputs-vr", ",".join(str(by_name[n].valueReference) for n in INPUT_NAMES),
+            "--inputs", str(csv), "--stop", repr(T_END), "--step", repr(dt)]
+
+
+def time_fmu(host: Path, fmu: Path, work: Path, csvs: dict, repeat: int) -> list[float]:
+    md = read_model_description(str(fmu))
+    folder = extract(str(fmu), str(work / f"{fmu.stem}-{abs(hash(str(fmu)))}"))
+    best = []
+    for label, dt, _ in ROWS:
+        t = math.inf
+        for _ in range(repeat):
+            done = subprocess.run([str(host), *host_args(md, folder, csvs[label], dt)],
+                                  capture_output=True, text=True, timeout=900)
+            if done.returncode != 0:
+                sys.exit(f"{fmu} {label} failed:\n{done.stderr[-2000:]}")
+            t = min(t, float(parse_host(done.stdout)[1]["STEP_SECONDS"][0]))
+        best.append(t)
+    return best
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=build_fmu.DEFAULT_OUT,
+                        help="folder of the built FMUs (built there if missing or stale)")
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--compare", type=Path, help="another build of the standalone FMU")
+    parser.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results" / "bench_cost.txt")
+    args = parser.parse_args(argv)
+    from fmu_build.standalone import FMI2_FILENAME
+    fmu = args.out / FMI2_FILENAME
+    if build_fmu.is_stale(args.out / build_fmu.FMU_FILENAME) or not fmu.is_file():
+        build_fmu.build(args.out)
+    load_before = os.getloadavg()
+    with tempfile.TemporaryDirectory(prefix="bench_cost_") as tmp:
+        work = Path(tmp)
+        host = compile_linux_host(2, work / "standalone_host2")
+        csvs = {label: write_inputs(work / f"in{i}.csv", inputs(dt, ripple))
+                for i, (label, dt, ripple) in enumerate(ROWS)}
+        runs = {"this build": time_fmu(host, fmu, work, csvs, args.repeat)}
+        if args.compare:
+            runs["compared"] = time_fmu(host, args.compare, work, csvs, args.repeat)
+    lines = [f"bench_cost {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
+             f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores), "
+             f"load {load_before[0]:.2f} before, {os.getloadavg()[0]:.2f} after; best of {args.repeat}",
+             f"60 s of the baseline crane, standalone FMU (FMI 2.0) in a C host"]
+    for name, times in runs.items():
+        lines.append(f"{name}:")
+        for (label, dt, _), t in zip(ROWS, times):
+            lines.append(f"  {label:38s} {t:7.3f} s  {T_END / t:7.0f} x real time  "
+                         f"{1e6 * t * dt / T_END:6.2f} us/step  {t / times[0]:5.2f} x the 10-ms row")
+    if args.compare:
+        for (label, _, _), new, old in zip(ROWS, runs["this build"], runs["compared"]):
+            lines.append(f"  speed-up, {label}: {old / new:.2f}")
+    text = "\n".join(lines)
+    print(text)
+    args.results.parent.mkdir(parents=True, exist_ok=True)
+    with args.results.open("a") as f:
+        f.write(text + "\n\n")
+    print(f"(appended to {args.results})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
