@@ -33,13 +33,14 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-for p in (ROOT, ROOT / "fmu_src", ROOT / "src", ROOT / "tests"):
+for p in (ROOT, ROOT / "src", ROOT / "tests"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
 import build_fmu  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
-from standalone_support import (GIRDER_TRAVEL, INPUT_NAMES, OUTPUT_NAMES, accel_of,  # noqa: E402
+from crane_build.standalone import FMI2_FILENAME  # noqa: E402
+from support.standalone import (GIRDER_TRAVEL, INPUT_NAMES, OUTPUT_NAMES, accel_of,  # noqa: E402
                                 compile_linux_host, parse_host, write_inputs)
 
 T_END = 60.0
@@ -90,7 +91,6 @@ def main(argv=None) -> int:
     parser.add_argument("--compare", type=Path, help="another build of the standalone FMU")
     parser.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results" / "bench_cost.txt")
     args = parser.parse_args(argv)
-    from fmu_build.standalone import FMI2_FILENAME
     fmu = args.out / FMI2_FILENAME
     if build_fmu.is_stale(args.out / build_fmu.FMU_FILENAME) or not fmu.is_file():
         build_fmu.build(args.out)
