@@ -14,7 +14,8 @@ Rows, 60 s of the paper's baseline crane under its girder travel (0 -> 0.133 m/s
 Per row: the host's own clock around its step loop (fmi2SetReal of the 3 inputs,
 fmi2DoStep, fmi2GetReal of every output), best of N; the real-time factor; the ratio to
 the 10-ms row. With --compare, the same rows for another build of the FMU (e.g. one built
-from an older commit) in the same run, and the speed-up against it. The numbers are
+from an older commit) in the same run, taking turns with this build in every repetition, and
+the speed-up against it. The numbers are
 printed and written, with machine, date and load, to --results (default
 benchmarks/results/bench_cost.txt). Asserts nothing.
 """
@@ -37,7 +38,7 @@ for p in (ROOT, ROOT / "src", ROOT / "tests"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-import build_fmu  # noqa: E402
+from crane_build import cli  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
 from crane_build.standalone import FMI2_FILENAME  # noqa: E402
 from support.standalone import (GIRDER_TRAVEL, INPUT_NAMES, OUTPUT_NAMES, accel_of,  # noqa: E402
@@ -67,42 +68,45 @@ def host_args(md, folder, csv, dt) -> list[str]:
             "--inputs", str(csv), "--stop", repr(T_END), "--step", repr(dt)]
 
 
-def time_fmu(host: Path, fmu: Path, work: Path, csvs: dict, repeat: int) -> list[float]:
-    md = read_model_description(str(fmu))
-    folder = extract(str(fmu), str(work / f"{fmu.stem}-{abs(hash(str(fmu)))}"))
-    best = []
-    for label, dt, _ in ROWS:
-        t = math.inf
+def time_fmus(host: Path, fmus: dict, work: Path, csvs: dict, repeat: int) -> dict:
+    """{name: [best step-loop seconds per row]}; the FMUs take turns in every repetition of
+    every row, so that a change of the machine's load reaches them alike."""
+    prepared = {}
+    for i, (name, fmu) in enumerate(fmus.items()):
+        md = read_model_description(str(fmu))
+        prepared[name] = (md, extract(str(fmu), str(work / f"fmu{i}")))
+    best = {name: [math.inf] * len(ROWS) for name in fmus}
+    for r, (label, dt, _) in enumerate(ROWS):
         for _ in range(repeat):
-            done = subprocess.run([str(host), *host_args(md, folder, csvs[label], dt)],
-                                  capture_output=True, text=True, timeout=900)
-            if done.returncode != 0:
-                sys.exit(f"{fmu} {label} failed:\n{done.stderr[-2000:]}")
-            t = min(t, float(parse_host(done.stdout)[1]["STEP_SECONDS"][0]))
-        best.append(t)
+            for name, (md, folder) in prepared.items():
+                done = subprocess.run([str(host), *host_args(md, folder, csvs[label], dt)],
+                                      capture_output=True, text=True, timeout=900)
+                if done.returncode != 0:
+                    sys.exit(f"{name} {label} failed:\n{done.stderr[-2000:]}")
+                t = float(parse_host(done.stdout)[1]["STEP_SECONDS"][0])
+                best[name][r] = min(best[name][r], t)
     return best
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=build_fmu.DEFAULT_OUT,
+    parser.add_argument("--out", type=Path, default=cli.DEFAULT_OUT,
                         help="folder of the built FMUs (built there if missing or stale)")
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--compare", type=Path, help="another build of the standalone FMU")
     parser.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results" / "bench_cost.txt")
     args = parser.parse_args(argv)
     fmu = args.out / FMI2_FILENAME
-    if build_fmu.is_stale(args.out / build_fmu.FMU_FILENAME) or not fmu.is_file():
-        build_fmu.build(args.out)
+    if cli.is_stale(fmu):
+        cli.build(args.out)
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="bench_cost_") as tmp:
         work = Path(tmp)
         host = compile_linux_host(2, work / "standalone_host2")
         csvs = {label: write_inputs(work / f"in{i}.csv", inputs(dt, ripple))
                 for i, (label, dt, ripple) in enumerate(ROWS)}
-        runs = {"this build": time_fmu(host, fmu, work, csvs, args.repeat)}
-        if args.compare:
-            runs["compared"] = time_fmu(host, args.compare, work, csvs, args.repeat)
+        fmus = {"this build": fmu, **({"compared": args.compare} if args.compare else {})}
+        runs = time_fmus(host, fmus, work, csvs, args.repeat)
     lines = [f"bench_cost {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
              f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores), "
              f"load {load_before[0]:.2f} before, {os.getloadavg()[0]:.2f} after; best of {args.repeat}",

@@ -38,6 +38,27 @@ static const rk_pair PAIRS[2] = {{3, 3, BS3_C, BS3_A, BS3_B, BS3_E}, {6, 5, DP5_
 #define PI_ALPHA (1.0 / 8 - 0.2 * PI_BETA)   /* DOP853.f: expo1 */
 #define GATE_MAX 1024.0   /* most held points asked for before a step may cross a point */
 
+/* x^y for x > 0 (finite) from IEEE basic operations only (frexp and ldexp are exact), so
+ * that the step sizes, and with them the results, are the same bits under every C library:
+ * pow is not correctly rounded everywhere (the Windows C runtime's differs from glibc's in
+ * the last place, which changed a run by 5e-10). ln by the atanh series on [0.71, 1.41),
+ * exp by Taylor on |r| <= ln(2)/2; both to round-off. */
+double crane_det_pow(double x, double y)
+{
+    static const double LN2 = 0.6931471805599453;
+    int e;
+    double m = frexp(x, &e);
+    if (m < 0.7071067811865476) { m *= 2; e--; }
+    const double s = (m - 1) / (m + 1), s2 = s * s;
+    double sum = 0, term = s;
+    for (int k = 1; k <= 31; k += 2) { sum += term / k; term *= s2; }
+    const double t = y * (2 * sum + e * LN2);
+    const double k = floor(t / LN2 + 0.5), r = t - k * LN2;
+    double ex = 1, p = 1;
+    for (int i = 1; i <= 20; i++) { p *= r / i; ex += p; }
+    return ldexp(ex, (int)k);
+}
+
 /* The right-hand side of one input segment: the drives start at drv0 at time t0 and
  * accelerate at acc. f has ny + 1 entries: q', q'' and the multiplier. */
 typedef struct {
@@ -233,7 +254,7 @@ static int low_step(call *c, crane_state *w, int i, double t_end, double K[][MAX
     }
     memcpy(K[0], d->f, (size_t)(ny + 1) * sizeof(double));
     const double err = low_trial(c, d, p, dt, K, ynew, &status);   /* failed: err infinite */
-    d->low_h[i] = dt * (err == 0 ? 5 : fmin(5, 0.9 * pow(err, -1.0 / p->order)));
+    d->low_h[i] = dt * (err == 0 ? 5 : isfinite(err) ? fmin(5, 0.9 * crane_det_pow(err, -1.0 / p->order)) : 0.2);
     if (!(err <= 1)) {
         w->nreject++;
         return CRANE_OK;
@@ -312,7 +333,7 @@ int crane_dop853_advance(const crane_model *m, crane_state *w, double t_end, con
     dop853_state *d = &w->dp;
     int status = CRANE_OK;
     if (!crane_all_finite(acc, 3) || !(t_end >= w->t)) return CRANE_NONFINITE;
-    const int held = w->f_valid != 0 && crane_same_acc(acc, w->acc_end);
+    const int held = w->f_valid != 0 && crane_held_acc(acc, w->acc_end);
     if (!held || d->valid == 0) {
         if ((status = restart(m, w, acc, held))) return status;
     } else {
@@ -356,10 +377,10 @@ int crane_dop853_advance(const crane_model *m, crane_state *w, double t_end, con
              * shortened to a point: plain control, as before crossing existed */
             double fac;
             if (last) {
-                fac = err == 0 ? 5 : fmin(5, 0.9 * pow(err, -1.0 / 8));
+                fac = err == 0 ? 5 : fmin(5, 0.9 * crane_det_pow(err, -1.0 / 8));
             } else {
                 const double e = fmax(err, 1e-4), e_old = d->err_old > 0 ? d->err_old : 1e-4;
-                fac = fmin(5, fmax(0.2, 0.9 * pow(e, -PI_ALPHA) * pow(e_old, PI_BETA)));
+                fac = fmin(5, fmax(0.2, 0.9 * crane_det_pow(e, -PI_ALPHA) * crane_det_pow(e_old, PI_BETA)));
                 d->err_old = e;
             }
             if (!last && d->t + hs > t_end && (status = build_dense(&c, d, hs, K, ynew)))
@@ -378,7 +399,7 @@ int crane_dop853_advance(const crane_model *m, crane_state *w, double t_end, con
         } else {
             w->nreject++;
             rejected = 1;
-            h = hs * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -1.0 / 8)) : 0.2);
+            h = hs * (isfinite(err) ? fmax(0.2, 0.9 * crane_det_pow(err, -1.0 / 8)) : 0.2);
             if (h < 1e-14 * (1 + fabs(d->t))) return CRANE_STEP_UNDERFLOW;
         }
     }

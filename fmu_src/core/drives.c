@@ -1,5 +1,8 @@
 /* The prescribed drives (girder travel, trolleys) under accelerations held constant over a
  * communication step: the one place of the formulas x(t) = x0 + v0 t + a t^2 / 2. */
+#include <float.h>
+#include <math.h>
+
 #include "model.h"
 
 /* drives at time t0 + tau; drv0 = (Y, Y', X1, X1', X2, X2') at t0 */
@@ -30,4 +33,15 @@ void crane_drive_range(double x, double v, double a, double dt, double *lo, doub
 int crane_same_acc(const double *a, const double *b)
 {
     return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+}
+
+/* Whether inputs a are those of b, held: equal to within 8 units in the last place. An
+ * importer's input interpolation (fmpy's simulate_fmu) can change a held input by one unit
+ * in the last place; counting that as a change would restart the integration there and
+ * give that importer other results (1e-8, not 1e-16) than the exact inputs give. */
+int crane_held_acc(const double *a, const double *b)
+{
+    for (int i = 0; i < 3; i++)
+        if (!(fabs(a[i] - b[i]) <= 8 * DBL_EPSILON * fmax(fabs(a[i]), fabs(b[i])))) return 0;
+    return 1;
 }

@@ -155,6 +155,9 @@ int crane_project(const crane_model *m, const double *pos, const double *vel,
 
 /* drives.c (crane_drives_at, crane_drive_range in crane.h) */
 int crane_same_acc(const double *a, const double *b);
+int crane_held_acc(const double *a, const double *b);
+/* dop853.c: x^y (x > 0 finite) from IEEE basic operations only */
+double crane_det_pow(double x, double y);
 
 /* linalg.c */
 int crane_cholesky(double *A, int n, double *dinv);
