@@ -236,28 +236,25 @@ def test_rigid_lqr_keeps_the_elastic_crane_stable(variant):
     1.8e-5 1/s, which 1 % structural damping removes). Without the Kalman filter (the state
     reconstructed from the measurements by least squares) the girder's horizontal mode is
     destabilized, growing at more than 0.05 1/s: the reason for the filter."""
-    from crane import Parameters, linearize
+    import dataclasses
+    from crane import Parameters
     from crane import control
     plant_params = {"rigid": Parameters(n_girder=0, n_rope=0), "baseline": Parameters(),
                     "soft rope": Parameters(EA1=2.8e2, EA2=2.8e2),
                     "soft girder": Parameters(EI_w=1.5e3, EI_v=1.5e3)}[variant]
-    rigid, plant = linearize(Parameters(n_girder=0, n_rope=0)), linearize(plant_params)
-    for axis in control.AXES:
-        c = control.AxisController(axis, "lqr", control.axis_model(rigid, axis), STEP, 0.1, 0.5,
-                                   control.Tuning())
-        s = control.closed_loop_eigenvalues(c, control.axis_model(plant, axis, reduce=False))
+    rigid = Parameters(n_girder=0, n_rope=0)
+    for axis, model, plant in zip(control.AXES, control.axis_models(rigid),
+                                  control.axis_models(plant_params, reduce=False)):
+        design = control.lqr_design(model, STEP, control.Tuning())
+        s = control.closed_loop_eigenvalues(design, plant, STEP)
         swing = s[(np.abs(s.imag) > 1.0) & (np.abs(s.imag) < 3.0)]
         assert len(swing) >= 2 and np.min(-swing.real / np.abs(swing)) > 0.1, (axis.name, swing)
         assert np.max(s.real) < 1e-4, (axis.name, s[np.argmax(s.real)])
         if variant == "rigid":      # on its own design model: every mode decays
             assert np.max(s.real) < -0.1
         if axis.name == "girder" and variant != "rigid":   # direct reconstruction, no filter
-            m = c._n
-            direct = np.linalg.pinv(c.model.C)
-            c._M = np.zeros_like(c._M)
-            c._M[:m, m + 1] = -direct @ c.model.y0
-            c._M[:m, m + 2:] = direct
-            unfiltered = control.closed_loop_eigenvalues(c, control.axis_model(plant, axis, reduce=False))
+            direct = dataclasses.replace(design, L=np.linalg.pinv(design.C))
+            unfiltered = control.closed_loop_eigenvalues(direct, plant, STEP)
             assert np.max(unfiltered.real) > 0.05
 
 
@@ -286,10 +283,10 @@ def test_swing_mode_of_an_elastic_design_is_the_cargos_swing(positions):
     on the elastic baseline (N = 3, M = 1), both axes: the cargo's swing, within 1 % of the
     rigid crane's (measured 0-0.7 %), not a girder mode (8.35 rad/s in the traverse, which
     the eigenvectors of the full axis model, drive included, once picked)."""
-    from crane import Parameters, linearize
+    from crane import Parameters
     from crane.control import AXES, axis_model
-    rigid = linearize(Parameters(n_girder=0, n_rope=0))
-    elastic = linearize(Parameters(X1_0=positions[0], X2_0=positions[1]))
+    rigid = Parameters(n_girder=0, n_rope=0)
+    elastic = Parameters(X1_0=positions[0], X2_0=positions[1])
     for axis in AXES:
         expected = axis_model(rigid, axis).swing_omega
         assert abs(axis_model(elastic, axis).swing_omega / expected - 1) < 0.01, axis.name
@@ -305,11 +302,11 @@ def test_zvd_leaves_no_swing_on_the_rigid_crane_and_the_plain_move_does():
     braking at x = 2 band / t_f^2 over the shaper's last delay step t_f = T/2): measured
     equal to 2e-5 relative."""
     from crane import CraneModel, Parameters
-    from crane.control import Controller, Tuning, zvd_shaper
+    from crane.control import AXES, Controller, Tuning, axis_model, zvd_shaper
     rigid = Parameters(n_girder=0, n_rope=0)
     late = {}
     for mode in ("zvd", "lqr", "trapezoid"):
-        c = Controller(mode, rigid, STEP, LIMITS, Tuning())
+        c = Controller({**LIMITS, "mode": MODES[mode], "design.girder.modes": 0, "design.rope.modes": 0})
         m = CraneModel(rigid)
         u, out, rows = (0.0, 0.0, 0.0), m.output_dict(), []
         for k in range(3000):
@@ -324,7 +321,7 @@ def test_zvd_leaves_no_swing_on_the_rigid_crane_and_the_plain_move_does():
         assert abs(out["girder.y"] - 6.0) < exact and abs(out["trolley1.x"] - 7.0) < exact
         if mode == "trapezoid":
             continue
-        omega = c.axes[0].model.swing_omega
+        omega = axis_model(rigid, AXES[0]).swing_omega
         amp, delay = zvd_shaper(omega, 0.0, STEP)
         t_f = (delay[-1] - delay[-2]) * STEP
         lean = 2 * Tuning.band / t_f ** 2 / rigid.g * (1 - np.cos(omega * t_f))
