@@ -67,8 +67,18 @@ def crane_unzipped(crane_fmu, tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def controller_fmu(built_fmus) -> Path:
-    """AntiSwayController.fmu: the anti-sway controller's pythonfmu co-simulation FMU."""
-    return _built(built_fmus, "AntiSwayController.fmu")
+    """standalone/AntiSwayController.fmu: the anti-sway controller (C) behind FMI 2.0."""
+    from crane_build.controller import FMI2_FILENAME
+
+    return _built(built_fmus, FMI2_FILENAME)
+
+
+@pytest.fixture(scope="session")
+def controller_fmi3_fmu(built_fmus) -> Path:
+    """standalone/AntiSwayController-fmi3.fmu: the anti-sway controller behind FMI 3.0."""
+    from crane_build.controller import FMI3_FILENAME
+
+    return _built(built_fmus, FMI3_FILENAME)
 
 
 @pytest.fixture(scope="session")

@@ -313,7 +313,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     CHECK_INSTANCE;
     if (s != fmi2LastSuccessfulTime)
         return unsupported(c, "fmi2GetRealStatus", "only fmi2LastSuccessfulTime is known");
-    *value = INST->ready ? crane_time(INST->state) : INST->t0;   /* doStep is synchronous */
+    *value = instance_time(INST);   /* doStep is synchronous */
     return fmi2OK;
 }
 

@@ -30,9 +30,9 @@ static const crane_variable *variable(const instance *inst, unsigned vr)
 {
     const int index = inst->vr_index[vr];
     switch (inst->vr_class[vr]) {
-    case CLASS_PAR: return &CRANE_PARAMETERS[index];
-    case CLASS_IN: return &CRANE_INPUTS[index];
-    default: return &CRANE_OUTPUTS[index];
+    case CLASS_PAR: return &MODEL_PARAMETERS[index];
+    case CLASS_IN: return &MODEL_INPUTS[index];
+    default: return &MODEL_OUTPUTS[index];
     }
 }
 
@@ -48,9 +48,9 @@ static double *value_slot(instance *inst, unsigned vr)
 
 static void start_values(instance *inst)
 {
-    for (int i = 0; i < CRANE_NPAR; i++) inst->par[i] = CRANE_PARAMETERS[i].start;
-    for (int i = 0; i < CRANE_NIN; i++) inst->in[i] = CRANE_INPUTS[i].start;
-    for (int i = 0; i < CRANE_NOUT; i++) inst->out[i] = NAN;
+    for (int i = 0; i < MODEL_NPAR; i++) inst->par[i] = MODEL_PARAMETERS[i].start;
+    for (int i = 0; i < MODEL_NIN; i++) inst->in[i] = MODEL_INPUTS[i].start;
+    for (int i = 0; i < MODEL_NOUT; i++) inst->out[i] = NAN;
     inst->t0 = 0.0;
     inst->tolerance = 0.0;
     inst->ready = 0;
@@ -73,8 +73,8 @@ instance *instance_new(const char *name, const inst_dialect *dialect, inst_logge
     instance *inst = calloc(1, sizeof *inst);
     if (!inst) return NULL;
     inst->name = malloc(strlen(name ? name : "") + 1);
-    inst->model = malloc(crane_model_size());
-    inst->state = calloc(1, crane_state_size());
+    inst->model = malloc(model_size());
+    inst->state = calloc(1, model_state_size());
     if (!inst->name || !inst->model || !inst->state) {
         instance_free(inst);
         return NULL;
@@ -86,9 +86,9 @@ instance *instance_new(const char *name, const inst_dialect *dialect, inst_logge
     inst->logging_on = logging_on;
     inst->log_categories = ALL_CATEGORIES;
     memset(inst->vr_class, CLASS_NONE, sizeof inst->vr_class);
-    map_class(inst, CRANE_PARAMETERS, CRANE_NPAR, CLASS_PAR);
-    map_class(inst, CRANE_INPUTS, CRANE_NIN, CLASS_IN);
-    map_class(inst, CRANE_OUTPUTS, CRANE_NOUT, CLASS_OUT);
+    map_class(inst, MODEL_PARAMETERS, MODEL_NPAR, CLASS_PAR);
+    map_class(inst, MODEL_INPUTS, MODEL_NIN, CLASS_IN);
+    map_class(inst, MODEL_OUTPUTS, MODEL_NOUT, CLASS_OUT);
     start_values(inst);
     return inst;
 }
@@ -187,27 +187,28 @@ static inst_status ensure_model(instance *inst, const char *fn)
     crane_message msg;
     inst_status status = INST_OK;
     inst->ready = 0;   /* the model and state change below; ready only when both are done */
-    if (crane_prepare(inst->model, inst->par, fresh(&msg)) != CRANE_OK)
+    if (model_prepare(inst->model, inst->par, fresh(&msg)) != CRANE_OK)
         return instance_error(inst, "%s: initialization failed: %s", fn, msg.text);
     status = core_warning(inst, fn, &msg);
     if (inst->tolerance > 0) {   /* checked (and any clamping logged) by instance_set_tolerance */
-        crane_set_relative_tolerance(inst->model, inst->tolerance, fresh(&msg));
+        model_set_tolerance(inst->model, inst->tolerance, fresh(&msg));
         instance_log(inst, INST_OK, "%s: %s (the importer's tolerance)", fn, msg.text);
     }
-    if (crane_initialize(inst->model, inst->t0, inst->state, fresh(&msg)) != CRANE_OK)
+    if (model_initialize(inst->model, inst->t0, inst->state, fresh(&msg)) != CRANE_OK)
         return instance_error(inst, "%s: initialization failed: %s", fn, msg.text);
     if (core_warning(inst, fn, &msg) > status) status = INST_WARNING;
-    double out[CRANE_NOUT];
-    if (crane_outputs(inst->model, inst->state, out, fresh(&msg)) != CRANE_OK)
+    double out[MODEL_NOUT];
+    if (model_outputs(inst->model, inst->state, out, fresh(&msg)) != CRANE_OK)
         return instance_error(inst, "%s: initialization failed: %s", fn, msg.text);
     memcpy(inst->out, out, sizeof out);
     memcpy(inst->model_par, inst->par, sizeof inst->par);
     inst->model_t0 = inst->t0;
     inst->model_tolerance = inst->tolerance;
     inst->ready = 1;
-    instance_log(inst, INST_OK, "%s: model prepared (girder.modes = %g, rope.modes = %g), "
-                 "initial state at t = %g s", fn, inst->par[CRANE_PAR_GIRDER_MODES],
-                 inst->par[CRANE_PAR_ROPE_MODES], inst->t0);
+    char summary[128];
+    model_summary(inst->par, summary, sizeof summary);
+    instance_log(inst, INST_OK, "%s: model prepared (%s), initial state at t = %g s", fn, summary,
+                 inst->t0);
     return status;
 }
 
@@ -221,8 +222,10 @@ static int is_time(const instance *inst, unsigned vr)
 /* the time of the instance (s): its state's, or the start time before there is one */
 static double current_time(const instance *inst)
 {
-    return inst->ready ? crane_time(inst->state) : inst->t0;
+    return inst->ready ? model_time(inst->state) : inst->t0;
 }
+
+double instance_time(const instance *inst) { return current_time(inst); }
 
 /* Every value reference exists and is of this kind; INST_OK or the logged error. */
 static inst_status check_refs(instance *inst, const char *fn, int kind, const unsigned *vr,
@@ -234,7 +237,7 @@ static inst_status check_refs(instance *inst, const char *fn, int kind, const un
             return instance_error(inst, "%s: variable time (value reference %u) is %s, not %s", fn,
                                   vr[i], inst->dialect->kind[CRANE_REAL], inst->dialect->kind[kind]);
         }
-        if (vr[i] >= CRANE_NVARS || inst->vr_class[vr[i]] == CLASS_NONE)
+        if (vr[i] >= MODEL_NVARS || inst->vr_class[vr[i]] == CLASS_NONE)
             return instance_error(inst, "%s: no variable has value reference %u", fn, vr[i]);
         const crane_variable *v = variable(inst, vr[i]);
         if ((int)v->kind != kind)
@@ -313,7 +316,7 @@ inst_status instance_wrong_type(instance *inst, const char *fn, const char *type
     if (is_time(inst, r))
         return instance_error(inst, "%s: variable time (value reference %u) is %s, not %s", fn, r,
                               inst->dialect->kind[CRANE_REAL], type);
-    if (r >= CRANE_NVARS || inst->vr_class[r] == CLASS_NONE)
+    if (r >= MODEL_NVARS || inst->vr_class[r] == CLASS_NONE)
         return instance_error(inst, "%s: no variable has value reference %u", fn, r);
     const crane_variable *v = variable(inst, r);
     return instance_error(inst, "%s: variable %s (value reference %u) is %s, not %s", fn, v->name,
@@ -347,7 +350,7 @@ inst_status instance_set_tolerance(instance *inst, const char *fn, int defined, 
         return INST_OK;
     }
     crane_message msg;
-    if (crane_set_relative_tolerance(NULL, tolerance, fresh(&msg)) != CRANE_OK)
+    if (model_set_tolerance(NULL, tolerance, fresh(&msg)) != CRANE_OK)
         return instance_error(inst, "%s: %s", fn, msg.text);
     inst->tolerance = tolerance;
     return core_warning(inst, fn, &msg);
@@ -383,17 +386,17 @@ inst_status instance_do_step(instance *inst, const char *fn, double t, double h,
     if (!(h >= 0.0 && isfinite(h)))
         return instance_error(inst, "%s: invalid communication step size %s s", fn,
                               real_text(a, sizeof a, h));
-    const double now = crane_time(inst->state);
+    const double now = model_time(inst->state);
     /* the importer's time may differ from the FMU's by rounding of its own sums */
     if (!(fabs(t - now) <= 1e-9 * fmax(1.0, fabs(now))))
         return instance_error(inst, "%s at t = %s s, but the FMU is at t = %s s", fn,
                               real_text(a, sizeof a, t), real_text(b, sizeof b, now));
     if (h == 0.0) return INST_OK;
     crane_message msg;
-    if (crane_step(inst->model, inst->state, t + h, inst->in, inst->out, fresh(&msg)) != CRANE_OK)
+    if (model_step(inst->model, inst->state, t, h, inst->in, inst->out, fresh(&msg)) != CRANE_OK)
         return instance_error(inst, "%s from t = %s s failed: %s", fn, real_text(a, sizeof a, t),
                               msg.text);
-    *t_reached = crane_time(inst->state);
+    *t_reached = model_time(inst->state);
     return core_warning(inst, fn, &msg);
 }
 
@@ -416,11 +419,11 @@ inst_status instance_reset(instance *inst, const char *fn)
 struct inst_saved {
     int mode, ready;
     double t0, model_t0, tolerance, model_tolerance;
-    double par[CRANE_NPAR], in[CRANE_NIN], out[CRANE_NOUT], model_par[CRANE_NPAR];
-    double state[];   /* the core's state, crane_state_size() bytes (doubles: aligned) */
+    double par[MODEL_NPAR], in[MODEL_NIN], out[MODEL_NOUT], model_par[MODEL_NPAR];
+    double state[];   /* the core's state, model_state_size() bytes (doubles: aligned) */
 };
 
-static size_t saved_size(void) { return sizeof(inst_saved) + crane_state_size(); }
+static size_t saved_size(void) { return sizeof(inst_saved) + model_state_size(); }
 
 inst_status instance_get_state(instance *inst, const char *fn, inst_saved **saved)
 {
@@ -436,7 +439,7 @@ inst_status instance_get_state(instance *inst, const char *fn, inst_saved **save
     memcpy(s->in, inst->in, sizeof s->in);
     memcpy(s->out, inst->out, sizeof s->out);
     memcpy(s->model_par, inst->model_par, sizeof s->model_par);
-    memcpy(s->state, inst->state, crane_state_size());
+    memcpy(s->state, inst->state, model_state_size());
     *saved = s;
     return INST_OK;
 }
@@ -444,25 +447,25 @@ inst_status instance_get_state(instance *inst, const char *fn, inst_saved **save
 inst_status instance_set_state(instance *inst, const char *fn, const inst_saved *s)
 {
     crane_message msg;
-    crane_model *prepared = NULL;
+    model_t *prepared = NULL;
     if (!s) return instance_error(inst, "%s: no state given (NULL)", fn);
     if (s->ready) {
         /* a state of other parameters brings its own model: prepared anew (the same
          * parameters give the same model), kept only if the state is one of it */
         if (!inst->ready || inst->model_tolerance != s->model_tolerance
             || memcmp(inst->model_par, s->model_par, sizeof s->model_par) != 0) {
-            prepared = malloc(crane_model_size());
+            prepared = malloc(model_size());
             if (!prepared) return instance_error(inst, "%s: out of memory", fn);
-            if (crane_prepare(prepared, s->model_par, fresh(&msg)) != CRANE_OK
+            if (model_prepare(prepared, s->model_par, fresh(&msg)) != CRANE_OK
                 || (s->model_tolerance > 0
-                    && crane_set_relative_tolerance(prepared, s->model_tolerance, fresh(&msg))
+                    && model_set_tolerance(prepared, s->model_tolerance, fresh(&msg))
                        != CRANE_OK)) {
                 free(prepared);
                 return instance_error(inst, "%s: the state's parameters are rejected: %s", fn,
                                       msg.text);
             }
         }
-        if (crane_check_state(prepared ? prepared : inst->model, (const crane_state *)s->state, fresh(&msg))
+        if (model_check_state(prepared ? prepared : inst->model, (const model_state_t *)s->state, fresh(&msg))
             != CRANE_OK) {
             free(prepared);
             return instance_error(inst, "%s: the model rejected the state: %s", fn, msg.text);
@@ -471,7 +474,7 @@ inst_status instance_set_state(instance *inst, const char *fn, const inst_saved 
             free(inst->model);
             inst->model = prepared;
         }
-        memcpy(inst->state, s->state, crane_state_size());
+        memcpy(inst->state, s->state, model_state_size());
         memcpy(inst->model_par, s->model_par, sizeof s->model_par);
         inst->model_t0 = s->model_t0;
         inst->model_tolerance = s->model_tolerance;
@@ -490,13 +493,13 @@ void instance_free_state(inst_saved *saved) { free(saved); }
 
 /* Serialized: a header that says whose state it is, the saved state, and a checksum.
  *   magic (32 bytes), format version, variable layout (a hash of every variable's name,
- *   type and value reference), CRANE_NPAR, CRANE_NIN, CRANE_NOUT (uint32 each), model size,
+ *   type and value reference), MODEL_NPAR, MODEL_NIN, MODEL_NOUT (uint32 each), model size,
  *   state size (uint64 each), then the inst_saved bytes (x86-64 byte order and layout, the
  *   same on Linux and Windows), then the CRC-32 of every byte before it (uint32).
  * Format 2 added the checksum: without it a few flipped bytes in the parameters or the
  * integrator's data were accepted and the next steps returned garbage with status OK. The
  * checksum is over bytes only, so it holds whatever the core's state contains. */
-static const char MAGIC[32] = "ElasticDualTrolleyCrane state\n";
+static const char MAGIC[32] = MODEL_MAGIC;
 enum { FORMAT_VERSION = 2, HEADER_SIZE = 32 + 6 * 4 + 2 * 8, CHECKSUM_SIZE = 4 };
 
 /* CRC-32 of ISO 3309 / ITU-T V.42 (zlib's crc32, reflected polynomial 0xEDB88320, initial
@@ -516,8 +519,8 @@ static uint32_t crc32_of(const unsigned char *bytes, size_t n)
 static uint32_t layout_hash(void)
 {
     uint32_t h = 2166136261u;   /* FNV-1a */
-    const crane_variable *tables[3] = {CRANE_PARAMETERS, CRANE_INPUTS, CRANE_OUTPUTS};
-    const int counts[3] = {CRANE_NPAR, CRANE_NIN, CRANE_NOUT};
+    const crane_variable *tables[3] = {MODEL_PARAMETERS, MODEL_INPUTS, MODEL_OUTPUTS};
+    const int counts[3] = {MODEL_NPAR, MODEL_NIN, MODEL_NOUT};
     for (int t = 0; t < 3; t++)
         for (int i = 0; i < counts[t]; i++) {
             char line[512];
@@ -535,8 +538,8 @@ typedef struct {
 
 static header_fields this_header(void)
 {
-    header_fields f = {FORMAT_VERSION, layout_hash(), CRANE_NPAR, CRANE_NIN, CRANE_NOUT, 0,
-                       crane_model_size(), crane_state_size()};
+    header_fields f = {FORMAT_VERSION, layout_hash(), MODEL_NPAR, MODEL_NIN, MODEL_NOUT, 0,
+                       model_size(), model_state_size()};
     return f;
 }
 

@@ -1,19 +1,17 @@
-/* One instance of the standalone crane FMU, shared by its FMI 2.0 and FMI 3.0 layers
+/* One instance of a standalone FMU, shared by its FMI 2.0 and FMI 3.0 layers
  * (fmi2Functions.c, fmi3Functions.c): the variables by value reference, the mode, the
- * logger, the prepared model and its state, saved states. Only crane.h is used: the model
- * (checks, initial state, integration, outputs, messages) is the core's.
- *
- * Every function returns an inst_status whose values are those of fmi2Status and
- * fmi3Status (OK, Warning, Discard, Error, Fatal), and logs a failure through the
- * instance's logger before it returns, naming the FMI function, the variable and what to
- * change. A failed call changes nothing.
- */
+ * logger, the prepared model and its state, saved states. This plumbing is the same for
+ * every model (as in the Modelica Reference FMUs); a model's own part is its fmu_model.h,
+ * found on the include path of its build: its variable tables (MODEL_PARAMETERS,
+ * MODEL_INPUTS, MODEL_OUTPUTS), its types and its functions (prepare, tolerance,
+ * initialize, step, outputs, time, check_state), e.g. the crane's (fmi/crane/fmu_model.h,
+ * over its core crane.h) or the anti-sway controller's (control/fmu_model.h). */
 #ifndef CRANE_FMU_INSTANCE_H
 #define CRANE_FMU_INSTANCE_H
 
 #include <stddef.h>
 
-#include "crane.h"
+#include "fmu_model.h"
 
 typedef enum { INST_OK = 0, INST_WARNING = 1, INST_DISCARD = 2, INST_ERROR = 3, INST_FATAL = 4 } inst_status;
 
@@ -44,20 +42,20 @@ typedef struct instance {
     inst_mode mode;
     double t0;                         /* start time (s) */
     double tolerance;                  /* the importer's relative tolerance, 0: the core's */
-    double par[CRANE_NPAR];            /* parameter values, by CRANE_PAR_* */
-    double in[CRANE_NIN];              /* inputs (m/s2), by CRANE_IN_* */
-    double out[CRANE_NOUT];            /* outputs, by CRANE_OUT_*; NaN before initialization */
+    double par[MODEL_NPAR];            /* parameter values, in MODEL_PARAMETERS' order */
+    double in[MODEL_NIN];              /* inputs (m/s2), in MODEL_INPUTS' order */
+    double out[MODEL_NOUT];            /* outputs, in MODEL_OUTPUTS' order; NaN before initialization */
     /* the model prepared from model_par and its state initialized at model_t0 (ready), or
      * nothing yet (!ready) */
     int ready;
-    double model_par[CRANE_NPAR];
+    double model_par[MODEL_NPAR];
     double model_t0;
     double model_tolerance;            /* the tolerance the model was prepared with */
-    crane_model *model;
-    crane_state *state;
+    model_t *model;
+    model_state_t *state;
     unsigned log_categories;           /* bit i: category i of instance_categories enabled */
-    signed char vr_class[CRANE_NVARS]; /* CLASS_* of each value reference */
-    short vr_index[CRANE_NVARS];       /* its index in par, in or out */
+    signed char vr_class[MODEL_NVARS]; /* CLASS_* of each value reference */
+    short vr_index[MODEL_NVARS];       /* its index in par, in or out */
 } instance;
 
 /* A saved state (fmi2FMUstate, fmi3FMUState): everything that instance_set_state puts back. */
@@ -100,13 +98,15 @@ inst_status instance_wrong_type(instance *inst, const char *fn, const char *type
 inst_status instance_setup(instance *inst, const char *fn, double start_time);
 /* The importer's tolerance (toleranceDefined, tolerance of fmi2SetupExperiment and
  * fmi3EnterInitializationMode): the integrator's relative tolerance from initialization on
- * (crane_set_relative_tolerance: outside its range a warning and the clamped value). */
+ * (the model's model_set_tolerance: outside its range a warning and the clamped value). */
 inst_status instance_set_tolerance(instance *inst, const char *fn, int defined, double tolerance);
 inst_status instance_enter_initialization(instance *inst, const char *fn);
 inst_status instance_exit_initialization(instance *inst, const char *fn);
 /* A communication step [t, t + h]; *t_reached is the time of the state afterwards. */
 inst_status instance_do_step(instance *inst, const char *fn, double t, double h,
                              double *t_reached);
+/* the instance's time (s): its state's, or the start time before there is one */
+double instance_time(const instance *inst);
 inst_status instance_terminate(instance *inst, const char *fn);
 inst_status instance_reset(instance *inst, const char *fn);
 

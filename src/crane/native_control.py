@@ -29,6 +29,7 @@ CONTROL_DIR = Path(_control_package.__file__).resolve().parent
 CONTROL_SOURCES = tuple(CONTROL_DIR / f for f in ("dlinalg.c", "design.c", "plan.c", "law.c"))
 CONTROL_HEADERS = tuple(CONTROL_DIR / f for f in ("control.h", "dlinalg.h"))
 HEADER_NAME = "ctl_config.h"
+LIBRARY_PREFIX = "_control-"
 
 
 def _table(c_name: str, count: str, rows) -> str:
@@ -114,7 +115,7 @@ def _library_name() -> str:
     for path in (*CORE_SOURCES, *CORE_HEADERS, *CONTROL_SOURCES, *CONTROL_HEADERS):
         digest.update(path.name.encode() + path.read_bytes())
     suffix = ".dll" if sys.platform == "win32" else ".dylib" if sys.platform == "darwin" else ".so"
-    return f"_control-{platform.machine()}-{digest.hexdigest()[:16]}{suffix}"
+    return f"{LIBRARY_PREFIX}{platform.machine()}-{digest.hexdigest()[:16]}{suffix}"
 
 
 def library_path() -> Path:

@@ -1,9 +1,10 @@
 """``python build_fmu.py [--out DIR]``: every FMU of the project into DIR (default ``dist``).
 
 - ``ElasticDualTrolleyCrane.fmu``: the crane's pythonfmu FMU (FMI 2.0, runs in Python hosts);
-- ``AntiSwayController.fmu``: the controller's pythonfmu FMU;
 - ``standalone/ElasticDualTrolleyCrane.fmu`` and ``standalone/ElasticDualTrolleyCrane-fmi3.fmu``:
-  the standalone C FMUs (FMI 2.0 and 3.0, Linux and Windows binaries, no Python).
+  the standalone C FMUs (FMI 2.0 and 3.0, Linux and Windows binaries, no Python);
+- ``standalone/AntiSwayController.fmu`` and ``standalone/AntiSwayController-fmi3.fmu``: the
+  anti-sway controller, the same way (its C library on the same FMI layers).
 
 Library use (the scenario runner rebuilds a missing or stale FMU)::
 
@@ -54,8 +55,8 @@ def build_all(out_dir: Path) -> list[Path]:
     """Every FMU into out_dir, in this process; their paths."""
     from . import controller, pythonfmu, standalone
 
-    return [pythonfmu.build_crane(out_dir), controller.build(out_dir),
-            *standalone.build_crane(out_dir)]
+    return [pythonfmu.build_crane(out_dir), *standalone.build_crane(out_dir),
+            *controller.build(out_dir)]
 
 
 def main(argv=None) -> int:

@@ -6,13 +6,14 @@ from importlib import metadata
 from pathlib import Path
 
 import crane
-from crane import native_build
+from crane import native_build, native_control
 
 from . import fmi as _fmi
 from . import slaves as _slaves
 
 CRANE_DIR = Path(crane.__file__).resolve().parent       # the model package
 CORE_DIR = native_build.CORE_DIR                        # the C core (fmu_src/core)
+CONTROL_DIR = native_control.CONTROL_DIR                # the controller's C (fmu_src/control)
 FMI_DIR = Path(_fmi.__file__).resolve().parent          # the FMI layers (fmu_src/fmi)
 SLAVES_DIR = Path(_slaves.__file__).resolve().parent    # the pythonfmu slaves (fmu_src/slaves)
 BUILD_DIR = Path(__file__).resolve().parent             # this package
@@ -22,7 +23,8 @@ AUTHOR = "Elastic dual-trolley crane project"
 
 def _ignored(path: Path) -> bool:
     return any(part == "__pycache__" or part.startswith(".") for part in path.parts) \
-        or path.suffix in (".pyc", ".pyo") or path.name.startswith(native_build.LIBRARY_PREFIX)
+        or path.suffix in (".pyc", ".pyo") or path.name.startswith(native_build.LIBRARY_PREFIX) \
+        or path.name.startswith(native_control.LIBRARY_PREFIX)
 
 
 def package_files(folder: Path) -> list[Path]:
@@ -32,7 +34,8 @@ def package_files(folder: Path) -> list[Path]:
 
 def all_files() -> list[Path]:
     """Every file the FMUs are built from: a built FMU older than one of them is stale."""
-    return [f for d in (CRANE_DIR, CORE_DIR, FMI_DIR, SLAVES_DIR, BUILD_DIR) for f in package_files(d)]
+    return [f for d in (CRANE_DIR, CORE_DIR, CONTROL_DIR, FMI_DIR, SLAVES_DIR, BUILD_DIR)
+            for f in package_files(d)]
 
 
 def model_meta(model_name: str, description: str) -> dict[str, str]:

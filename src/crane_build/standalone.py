@@ -7,7 +7,10 @@
 
 Each binary is the core's C sources (``crane.native_build.CORE_SOURCES``, with the generated
 ``crane_config.h``) and the FMI layer of its version (``fmu_src/fmi/``:
-``fmi2Functions.c`` or ``fmi3Functions.c`` over the shared ``instance.c``), compiled with
+``fmi2Functions.c`` or ``fmi3Functions.c`` over the shared ``instance.c``, the plumbing of
+every model, with the model's own ``fmu_model.h``: the crane's in ``fmu_src/fmi/crane/``;
+another model, e.g. the anti-sway controller (:mod:`crane_build.controller`), is a ``Core``
+of its own sources and ``fmu_model.h``), compiled with
 zig for Linux (glibc 2.17) and Windows (:mod:`crane.toolchain`). The official FMI
 headers come from the installed fmpy (its ``c-code/`` folder). The modelDescription is
 written by :mod:`crane_build.description` from the same tables as the pythonfmu FMU's, with
@@ -44,8 +47,7 @@ LOG_CATEGORIES = (
     ("logAll", "Everything, also what the FMU did (initialization, reset)"),
 )
 
-FMI2_COSIMULATION = {
-    "modelIdentifier": MODEL_IDENTIFIER,
+FMI2_COSIMULATION = {   # and the modelIdentifier, first
     "needsExecutionTool": "false",
     "canHandleVariableCommunicationStepSize": "true",
     "canInterpolateInputs": "false",
@@ -58,7 +60,6 @@ FMI2_COSIMULATION = {
     "providesDirectionalDerivative": "false",
 }
 FMI3_COSIMULATION = {
-    "modelIdentifier": MODEL_IDENTIFIER,
     "needsExecutionTool": "false",
     "canBeInstantiatedOnlyOncePerProcess": "false",
     "canGetAndSetFMUState": "true",
@@ -80,13 +81,26 @@ class StandaloneBuildError(RuntimeError):
 
 @dataclass(frozen=True)
 class Core:
-    """What the binaries are compiled from: the core's sources and flags, the folder of
-    crane.h and the folder holding the generated crane_config.h."""
+    """What the binaries are compiled from: the model's sources and flags, the folder of
+    crane.h, the folder holding the generated headers (crane_config.h, ...), the folder of
+    the model's fmu_model.h, and the FMUs' model identifier."""
 
     sources: tuple[Path, ...]
     cflags: tuple[str, ...]
     include_dir: Path
     config_dir: Path
+    model_dir: Path = LAYER_DIR / "crane"
+    identifier: str = MODEL_IDENTIFIER
+
+    @property
+    def includes(self) -> list[Path]:
+        return [self.config_dir, self.model_dir, self.include_dir, LAYER_DIR]
+
+    def filename(self, version: "Version") -> str:
+        return f"standalone/{self.identifier}{'' if version.fmi == 2 else '-fmi3'}.fmu"
+
+    def headers(self) -> list[Path]:
+        return [p for folder in self.includes for p in sorted(Path(folder).glob("*.h"))]
 
 
 @dataclass(frozen=True)
@@ -118,19 +132,21 @@ def layer_sources(version: Version) -> list[Path]:
     return [LAYER_DIR / "instance.c", LAYER_DIR / version.layer]
 
 
-def _model_description(version: Version, variables, token: str, meta, default_experiment) -> bytes:
+def _model_description(version: Version, variables, token: str, meta, default_experiment,
+                       identifier: str = MODEL_IDENTIFIER) -> bytes:
     common = dict(meta=meta, log_categories=LOG_CATEGORIES, default_experiment=default_experiment)
     if version.fmi == 2:
-        return description.fmi2(variables, guid=token, cosimulation=FMI2_COSIMULATION, **common)
-    return description.fmi3(variables, instantiation_token=token, cosimulation=FMI3_COSIMULATION,
-                            **common)
+        return description.fmi2(variables, guid=token, cosimulation={"modelIdentifier": identifier,
+                                                                     **FMI2_COSIMULATION}, **common)
+    return description.fmi3(variables, instantiation_token=token,
+                            cosimulation={"modelIdentifier": identifier, **FMI3_COSIMULATION}, **common)
 
 
 def _token(version: Version, variables, core: Core, meta, default_experiment) -> str:
     """A hash of the modelDescription (without its token) and of every source file."""
-    h = hashlib.sha256(_model_description(version, variables, "", meta, default_experiment))
-    for path in [*core.sources, *layer_sources(version), core.config_dir / "crane_config.h",
-                 *sorted(core.include_dir.glob("*.h")), *sorted(LAYER_DIR.glob("*.h"))]:
+    h = hashlib.sha256(_model_description(version, variables, "", meta, default_experiment,
+                                          core.identifier))
+    for path in [*core.sources, *layer_sources(version), *core.headers()]:
         h.update(Path(path).name.encode() + b"\0" + Path(path).read_bytes())
     return "{" + str(uuid.UUID(bytes=h.digest()[:16], version=5)) + "}"
 
@@ -158,7 +174,7 @@ def _core_objects(target: toolchain.Target, core: Core, scratch: Path) -> list[P
     """The core and the shared instance.c compiled for target (once for both FMI versions)."""
     try:
         return toolchain.compile_objects(target, [*core.sources, LAYER_DIR / "instance.c"],
-                                         [core.config_dir, core.include_dir, LAYER_DIR], {},
+                                         core.includes, {},
                                          scratch / target.name / "core", core.cflags)
     except toolchain.ToolchainError as e:
         raise StandaloneBuildError(str(e)) from None
@@ -170,15 +186,15 @@ def build_version(version: Version, out_dir: Path, variables, core: Core, meta: 
     core_objects: target name -> the target's _core_objects."""
     token = _token(version, variables, core, meta, default_experiment)
     members = {"modelDescription.xml": _model_description(version, variables, token, meta,
-                                                          default_experiment)}
-    includes = [core.config_dir, core.include_dir, LAYER_DIR, fmi_headers()]
+                                                          default_experiment, core.identifier)}
+    includes = [*core.includes, fmi_headers()]
     defines = {version.token_define: f'"{token}"'}
     if version.fmi == 3:
         defines["CRANE_FMU_TIME_VR"] = str(description.FMI3_TIME_VR)
     for target in toolchain.TARGETS:
         platform = target.fmi2_platform if version.fmi == 2 else target.fmi3_platform
         folder = scratch / target.name / f"fmi{version.fmi}"
-        library = folder / f"{MODEL_IDENTIFIER}{target.suffix}"
+        library = folder / f"{core.identifier}{target.suffix}"
         try:
             layer = toolchain.compile_objects(target, [LAYER_DIR / version.layer], includes, defines,
                                               folder, core.cflags)
@@ -186,7 +202,7 @@ def build_version(version: Version, out_dir: Path, variables, core: Core, meta: 
         except toolchain.ToolchainError as e:
             raise StandaloneBuildError(str(e)) from None
         members[f"binaries/{platform}/{library.name}"] = library.read_bytes()
-    path = Path(out_dir) / version.filename
+    path = Path(out_dir) / core.filename(version)
     path.parent.mkdir(parents=True, exist_ok=True)
     _zip(path, members)
     _validate(path)

@@ -6,7 +6,7 @@
   <Algorithm>fixedStep</Algorithm>
   <Simulators>
     <Simulator name="crane" source="../../dist/standalone/ElasticDualTrolleyCrane.fmu" />
-    <Simulator name="controller" source="../../dist/AntiSwayController.fmu">
+    <Simulator name="controller" source="../../dist/standalone/AntiSwayController.fmu">
       <InitialValues>
         <InitialValue variable="mode">
           <Integer value="1" />

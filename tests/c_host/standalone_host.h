@@ -12,6 +12,9 @@
  *   --inputs FILE       one row of input values per step (comma-separated; the last is held)
  *   --real VR=X, --int VR=N, --bool VR=0|1   a start value, set before initialization
  *   --stop T --step H   the run (default 10 s at 0.01 s)
+ *   --accumulate        the communication points as a master that sums its steps has them:
+ *                       t += H while t < T, the last step T - t (shorter than H where the
+ *                       sum falls short of T); by default t_k = k H, steps ending on the grid
  *   --save-at K         after K steps save the state (and serialize it), run to the end,
  *                       then restore it and deserialize it and repeat the rest of the run
  *                       from there: prints "RESTORE_EQUAL 1" and "DESERIALIZE_EQUAL 1" if
@@ -67,7 +70,38 @@ typedef struct {
     int check_maps;
     double *rows;              /* n_rows x n_inputs */
     long n_rows;
+    int accumulate;
+    long n_steps;              /* the run: steps k = 0 .. n_steps - 1 from times[k], of size h[k] */
+    double *times, *h;
 } options;
+
+/* The communication points of the run (see --accumulate); 0, or -1 (out of memory). */
+static int plan_steps(options *o)
+{
+    const long grid = (long)(o->stop / o->step + 0.5);
+    const long cap = grid + 2;
+    o->times = malloc((size_t)(cap + 1) * sizeof(double));
+    o->h = malloc((size_t)(cap + 1) * sizeof(double));
+    if (!o->times || !o->h) return -1;
+    long n = 0;
+    o->times[0] = 0.0;
+    if (!o->accumulate)
+        for (n = 0; n < grid; n++) {
+            o->times[n + 1] = (double)(n + 1) * o->step;
+            o->h[n] = o->times[n + 1] - o->times[n];   /* steps end on the grid */
+        }
+    else {
+        double t = 0.0;
+        while (t < o->stop && n < cap) {
+            const double h = o->stop - t < o->step ? o->stop - t : o->step;
+            o->h[n] = h;
+            t += h;
+            o->times[++n] = t;
+        }
+    }
+    o->n_steps = n;
+    return 0;
+}
 
 static int parse_list(const char *text, unsigned *out, int *n)
 {
@@ -127,6 +161,7 @@ static int parse_options(int argc, char **argv, options *o)
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1;
         if (!strcmp(a, "--check-maps")) { o->check_maps = 1; continue; }
+        if (!strcmp(a, "--accumulate")) { o->accumulate = 1; continue; }
         if (!v) return -1;
         if (!strcmp(a, "--dir")) o->dir = v;
         else if (!strcmp(a, "--id")) o->id = v;

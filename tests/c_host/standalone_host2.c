@@ -104,8 +104,7 @@ static int run(const options *o, fmi2Component c, long from, long n_steps, doubl
     for (long k = from; k < n_steps; k++) {
         const double *u = inputs_of(o, k);
         if (u) CALL(F.SetReal(c, o->inputs, (size_t)o->n_inputs, u));
-        const double t = (double)k * o->step, t_next = (double)(k + 1) * o->step;
-        CALL(F.DoStep(c, t, t_next - t, fmi2True));   /* steps end on the grid t_next */
+        CALL(F.DoStep(c, o->times[k], o->h[k], fmi2True));
         double *row = rows + (k + 1) * o->n_outputs;
         CALL(F.GetReal(c, o->outputs, (size_t)o->n_outputs, compare ? y : row));
         if (compare && memcmp(y, row, (size_t)o->n_outputs * sizeof(double)) != 0) *same = 0;
@@ -150,7 +149,8 @@ int main(int argc, char **argv)
     }
     if (o.check_maps) print_libpython_maps("instantiated");
     if (initialize(&o, c)) return 3;
-    const long n_steps = (long)(o.stop / o.step + 0.5);
+    if (plan_steps(&o)) return 3;
+    const long n_steps = o.n_steps;
     double *rows = malloc((size_t)(n_steps + 1) * (size_t)o.n_outputs * sizeof(double));
     CALL(F.GetReal(c, o.outputs, (size_t)o.n_outputs, rows));
     fmi2FMUstate saved = NULL;
@@ -181,7 +181,7 @@ int main(int argc, char **argv)
         free(bytes);
     }
     if (o.check_maps) print_libpython_maps("after-run");
-    for (long k = 0; k <= n_steps; k++) print_row(k * o.step, rows + k * o.n_outputs, o.n_outputs);
+    for (long k = 0; k <= n_steps; k++) print_row(o.times[k], rows + k * o.n_outputs, o.n_outputs);
     CALL(F.Terminate(c));
     F.FreeInstance(c);
     unload_library(lib);

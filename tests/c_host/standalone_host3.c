@@ -95,8 +95,7 @@ static int run(const options *o, fmi3Instance c, long from, long n_steps, double
     for (long k = from; k < n_steps; k++) {
         const double *u = inputs_of(o, k);
         if (u) CALL(F.SetFloat64(c, o->inputs, (size_t)o->n_inputs, u, (size_t)o->n_inputs));
-        const double t = (double)k * o->step, t_next = (double)(k + 1) * o->step;
-        CALL(F.DoStep(c, t, t_next - t, fmi3True, &event, &terminate, &early, &reached));
+        CALL(F.DoStep(c, o->times[k], o->h[k], fmi3True, &event, &terminate, &early, &reached));
         double *row = rows + (k + 1) * o->n_outputs;
         CALL(F.GetFloat64(c, o->outputs, (size_t)o->n_outputs, compare ? y : row,
                           (size_t)o->n_outputs));
@@ -143,7 +142,8 @@ int main(int argc, char **argv)
     }
     if (o.check_maps) print_libpython_maps("instantiated");
     if (initialize(&o, c)) return 3;
-    const long n_steps = (long)(o.stop / o.step + 0.5);
+    if (plan_steps(&o)) return 3;
+    const long n_steps = o.n_steps;
     double *rows = malloc((size_t)(n_steps + 1) * (size_t)o.n_outputs * sizeof(double));
     CALL(F.GetFloat64(c, o.outputs, (size_t)o.n_outputs, rows, (size_t)o.n_outputs));
     fmi3FMUState saved = NULL;
@@ -174,7 +174,7 @@ int main(int argc, char **argv)
         free(bytes);
     }
     if (o.check_maps) print_libpython_maps("after-run");
-    for (long k = 0; k <= n_steps; k++) print_row(k * o.step, rows + k * o.n_outputs, o.n_outputs);
+    for (long k = 0; k <= n_steps; k++) print_row(o.times[k], rows + k * o.n_outputs, o.n_outputs);
     CALL(F.Terminate(c));
     F.FreeInstance(c);
     unload_library(lib);

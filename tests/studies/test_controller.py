@@ -39,8 +39,9 @@ def fmpy_log():
 
 
 @pytest.fixture(scope="session")
-def fmus(crane_fmu, controller_fmu):
-    return crane_fmu, controller_fmu
+def fmus(standalone_fmu, controller_fmu):
+    """The standalone crane and controller FMUs (FMI 2.0, C, no Python at run time)."""
+    return standalone_fmu, controller_fmu
 
 
 def _starts(move, mode):
@@ -104,10 +105,9 @@ def test_controller_fmu_is_valid(fmus):
 
 
 def test_libcosim_equals_the_fmpy_master(fmus, runs, tmp_path):
-    """The same FMI calls in the same order (Jacobi: step both, then exchange), so equal to
-    round-off: libcosim runs the FMUs in its worker threads and the last bits differ (the
-    crane's integrator starts from values that differ in the last bit), which the loop
-    carries on without growth. Tolerance 1e-9 of each signal's range."""
+    """The same FMI calls in the same order (Jacobi: step both, then exchange), so equal
+    (test_controller_fmu.py: the commands bit for bit); here every signal, to 1e-9 of its
+    range."""
     crane_start, start = _starts("trolley", "lqr")
     osp = closed_loop.write_osp(tmp_path / "OspSystemStructure.xml", *fmus, crane_start, start, STEP, DURATION)
     r = closed_loop.run_libcosim(osp, DURATION, STEP)

@@ -35,7 +35,8 @@ COMMANDS = ("girder.a", "trolley1.a", "trolley2.a")
 # one line here), then the baseline girder travel of 6 m under LQR. Regenerate the shipped
 # files from the clone's root with python -c "from crane_scenarios.closed_loop import
 # master, ssp; master.write_shipped(); ssp.write_shipped()".
-SHIPPED_FMUS = {"crane": "standalone/ElasticDualTrolleyCrane.fmu", "controller": "AntiSwayController.fmu"}
+SHIPPED_FMUS = {"crane": "standalone/ElasticDualTrolleyCrane.fmu",
+                "controller": "standalone/AntiSwayController.fmu"}
 SHIPPED_ARGS = (Path("../../dist") / SHIPPED_FMUS["crane"], Path("../../dist") / SHIPPED_FMUS["controller"],
                 {}, {"mode": 1, "target.y": 6.0, "target.x": 4.0, "limit.aGirder": 0.1,
                      "limit.vGirder": 0.5, "limit.aTrolley": 0.1, "limit.vTrolley": 0.5}, 0.01, 45.0)

@@ -1,7 +1,7 @@
 """The FMUs a study runs: given by the user, or the project's, built into ``dist/`` (in the
 current folder) when missing or older than their sources.
 
-The default is the standalone FMI 2.0 crane FMU (the C core behind FMI, no Python in it:
+The defaults are the standalone FMI 2.0 crane and controller FMUs (C behind FMI, no Python:
 the fastest); the pythonfmu FMU gives the same results (tested) and can be chosen with
 ``--fmu``.
 """
@@ -12,7 +12,7 @@ from pathlib import Path
 
 DIST = Path("dist")
 CRANE = "standalone/ElasticDualTrolleyCrane.fmu"
-CONTROLLER = "AntiSwayController.fmu"
+CONTROLLER = "standalone/AntiSwayController.fmu"
 
 
 class FmuNotFound(RuntimeError):
