@@ -1,23 +1,30 @@
 """Benchmark: the closed-loop baseline move (6-m girder travel under LQR, 45 s at 10 ms)
-through libcosim and through the fmpy master, against the crane FMU alone in the same
-master, in the same process.
+through libcosim, through the fmpy master and in a plain C host, against the crane FMU
+alone in the same master, in the same process (the standalone FMUs: C, no Python).
 
-    python benchmarks/bench_closed_loop.py [--repeat N]
+    python benchmarks/bench_closed_loop.py [--repeat N] [--out FILE]
 
 Runs (best of N each): the crane FMU alone in the fmpy master's calls and bookkeeping, fed
 the closed loop's recorded commands (what the crane costs without the controller); the
 controller FMU's own calls alone, fed the crane's recorded outputs; the closed loop with the
 fmpy master; the crane alone in libcosim (zero input, the same observer); the closed loop
-in libcosim from its system structure file. Prints wall times, real-time factors and the
-controller's added cost relative to the crane's (goal: at most 20 %). Exit status 1 if the
-goal is missed.
+in libcosim from its system structure file; in the C host ``benchmarks/closed_loop_host.c``
+(compiled with the FMUs' zig), the crane alone fed the recorded commands and the closed loop,
+each the best of N runs of its step loop. Prints wall times, real-time factors and the
+controller's added cost relative to the crane's (goal: at most 5 % in libcosim and in the C
+host), and writes them with the machine, the date and the load to FILE (default
+``benchmarks/results/closed_loop.txt``). Exit status 1 if the goal is missed.
 """
 from __future__ import annotations
 
 import argparse
+import os
+import platform
+import subprocess
 import sys
 import tempfile
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -96,6 +103,38 @@ def crane_alone_libcosim(crane_fmu, tmp) -> float:
     return time.perf_counter() - t0
 
 
+def c_host(crane_fmu, controller_fmu, commands, repeat, tmp) -> tuple[float, float]:
+    """(crane alone, closed loop): the C host's best step-loop seconds of each (repeat rounds
+    of both, each the best of 3 runs in one process)."""
+    from fmpy import extract, read_model_description
+    from crane import toolchain
+    from crane_build.standalone import fmi_headers
+    host = toolchain.compile_executable(toolchain.LINUX, [ROOT / "benchmarks" / "closed_loop_host.c"],
+                                        [fmi_headers()], Path(tmp) / "closed_loop_host", ("-std=c99", "-ldl"))
+    mds = [read_model_description(str(f)) for f in (crane_fmu, controller_fmu)]
+    dirs = [extract(str(f), str(Path(tmp) / n)) for f, n in ((crane_fmu, "crane"), (controller_fmu, "ctl"))]
+    vr = [{v.name: v.valueReference for v in md.modelVariables} for md in mds]
+    csv = Path(tmp) / "commands.csv"
+    csv.write_text("".join(",".join(repr(float(x)) for x in row) + "\n" for row in commands))
+    common = ["--crane", dirs[0], mds[0].coSimulation.modelIdentifier, mds[0].guid,
+              "--measured", ",".join(str(vr[0][n]) for n in closed_loop.MEASURED),
+              "--commands-vr", ",".join(str(vr[0][n]) for n in closed_loop.COMMANDS),
+              "--stop", repr(DURATION), "--step", repr(STEP), "--repeat", "3"]
+    loop = ["--controller", dirs[1], mds[1].coSimulation.modelIdentifier, mds[1].guid,
+            "--ctl-measured", ",".join(str(vr[1][n]) for n in closed_loop.MEASURED),
+            "--ctl-commands", ",".join(str(vr[1][n]) for n in closed_loop.COMMANDS)]
+    for name, value in START.items():
+        loop += ["--int" if name == "mode" else "--real", "controller", f"{vr[1][name]}={float(value)!r}"]
+    seconds = [float("inf"), float("inf")]
+    for _ in range(repeat):     # alternately, so that a burst of load hits both alike
+        for i, args in enumerate((common + ["--commands", str(csv)], common + loop)):
+            done = subprocess.run([str(host), *args], capture_output=True, text=True, env={}, timeout=600)
+            if done.returncode != 0:
+                raise RuntimeError(f"closed_loop_host failed: {done.stdout}{done.stderr}")
+            seconds[i] = min(seconds[i], float(done.stdout.split("SECONDS")[1].split()[0]))
+    return seconds[0], seconds[1]
+
+
 def best(f, n):
     return min(f() for _ in range(n))
 
@@ -103,6 +142,7 @@ def best(f, n):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "closed_loop.txt")
     args = parser.parse_args(argv)
     crane_fmu, controller_fmu = ensure_fmus()
     timed = {}
@@ -129,19 +169,27 @@ def main(argv=None) -> int:
         controller = best(lambda: controller_alone_fmpy(controller_fmu, measured), args.repeat)
         cosim = best(closed_cosim, args.repeat)
         cosim_alone = best(lambda: crane_alone_libcosim(crane_fmu, tmp), args.repeat)
+        host_alone, host_loop = c_host(crane_fmu, controller_fmu, commands, args.repeat, tmp)
     rows = [("crane alone, fmpy master", alone), ("controller's calls alone, fmpy", controller),
             ("closed loop, fmpy master", loop), ("crane alone, libcosim", cosim_alone),
-            ("closed loop, libcosim", cosim)]
+            ("closed loop, libcosim", cosim), ("crane alone, C host", host_alone),
+            ("closed loop, C host", host_loop)]
     steps = DURATION / STEP
-    print(f"{DURATION:g} s simulated at {STEP:g} s ({int(steps)} steps), best of {args.repeat}:")
+    lines = [f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.node()}, {platform.processor() or platform.machine()}, "
+             f"{os.cpu_count()} CPUs, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}",
+             f"{DURATION:g} s simulated at {STEP:g} s ({int(steps)} steps), best of {args.repeat}:"]
     for name, t in rows:
-        print(f"  {name:32s} {t:7.3f} s  {DURATION / t:6.0f} x real time  {t / steps * 1e6:6.1f} us/step")
-    added = {"fmpy master": loop / alone - 1, "libcosim": cosim / cosim_alone - 1,
-             "controller's calls / crane's": controller / alone}
-    print("controller's added cost: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in added.items())
-          + "; goal <= 20 %")
-    return 0 if max(added.values()) <= 0.2 else 1
-    return 0 if max(added_fmpy, added_cosim) <= 0.2 else 1
+        lines.append(f"  {name:32s} {t:7.3f} s  {DURATION / t:6.0f} x real time  {t / steps * 1e6:6.1f} us/step")
+    added = {"libcosim": cosim / cosim_alone - 1, "C host": host_loop / host_alone - 1}
+    other = {"fmpy master": loop / alone - 1, "controller's calls / crane's (fmpy)": controller / alone}
+    lines.append("controller's added cost: " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in added.items())
+                 + " (goal <= 5 %); " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in other.items()))
+    text = "\n".join(lines)
+    print(text)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.out, "a") as f:
+        f.write(text + "\n\n")
+    return 0 if max(added.values()) <= 0.05 else 1
 
 
 if __name__ == "__main__":
