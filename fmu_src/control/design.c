@@ -368,8 +368,7 @@ int ctl_axis_model_of(const ctl_linearization *lin, int axis, int reduce, ctl_ax
     double Cm[CTL_NMEAS * CTL_MAXX];
     for (int r = 0; r < CTL_NMEAS; r++)
         for (int j = 0; j < N; j++) Cm[r * N + j] = C[ax->crane_measured[r] * N + j];
-    /* C of each mode's eta (z = psi eta) and eta' columns */
-    double mode_c[CTL_NMEAS * CTL_MAXK * 2];
+    /* the scale of what the measurements see of a mode: C of its eta (z = psi eta) and eta' */
     for (int m = 0; m < k; m++)
         for (int r = 0; r < CTL_NMEAS; r++) {
             double a = 0.0, b = 0.0;
@@ -377,11 +376,8 @@ int ctl_axis_model_of(const ctl_linearization *lin, int axis, int reduce, ctl_ax
                 a += Cm[r * N + i] * Psi[i * k + m];
                 b += Cm[r * N + k + i] * Psi[i * k + m];
             }
-            mode_c[(r * k + m) * 2] = a;
-            mode_c[(r * k + m) * 2 + 1] = b;
             scale_c = fmax(scale_c, fmax(fabs(a), fabs(b)));
         }
-    (void)scale_c;
     /* clusters of equal frequency, ascending; the kept shapes psi (mass-normalized) */
     double kept[CTL_MAXK * CTL_MAXK], omega[CTL_MAXK];
     int nkept = 0;
@@ -406,7 +402,7 @@ int ctl_axis_model_of(const ctl_linearization *lin, int axis, int reduce, ctl_ax
                 psi[i] = s;
             }
             /* seen: the measurements move with it (C of its eta or eta') */
-            double seen = 0.0, cs = 0.0;
+            double seen = 0.0;
             for (int r = 0; r < CTL_NMEAS; r++) {
                 double a = 0.0, b = 0.0;
                 for (int i = 0; i < k; i++) {
@@ -415,8 +411,7 @@ int ctl_axis_model_of(const ctl_linearization *lin, int axis, int reduce, ctl_ax
                 }
                 seen = fmax(seen, fmax(fabs(a), fabs(b)));
             }
-            for (int i = 0; i < CTL_NMEAS * k * 2; i++) cs = fmax(cs, fabs(mode_c[i]));
-            const int keep = !reduce || (w < SLOW_MODES && seen > 1e-8 * cs);
+            const int keep = !reduce || (w < SLOW_MODES && seen > 1e-8 * scale_c);
             if (!keep) continue;
             if (!(w > 0.0))
                 return ctl_fail(msg, CRANE_NONFINITE, -1, "the crane has a mode of zero frequency the "
@@ -428,8 +423,7 @@ int ctl_axis_model_of(const ctl_linearization *lin, int axis, int reduce, ctl_ax
     }
     /* S (basis, 2k x 2m) and P (coordinates, 2m x 2k) of the kept modes */
     const int nm = 2 * nkept, n = nm + 2;
-    static const int maxn = CTL_MAXS;
-    if (n > maxn) return ctl_fail(msg, CRANE_BAD_PARAMETER, -1, "design model too large");
+    if (n > CTL_MAXS) return ctl_fail(msg, CRANE_BAD_PARAMETER, -1, "design model too large");
     double *Sb = calloc((size_t)2 * k * nm + 1, sizeof(double));
     double *P = calloc((size_t)2 * k * nm + 1, sizeof(double));
     if (!Sb || !P) {

@@ -123,9 +123,7 @@ int ctl_prepare(ctl_model *m, const double *par, crane_message *msg)
     double crane_par[CRANE_NPAR];
     if ((status = design_parameters(par, crane_par, msg)) != CRANE_OK) return status;
     ctl_linearization *lin = malloc(sizeof *lin);   /* large: not on the stack */
-    ctl_axis_model *am = malloc(sizeof *am);
-    ctl_lqr *lqr = malloc(sizeof *lqr);
-    if (!lin || !am || !lqr) {
+    if (!lin) {
         status = ctl_fail(msg, CRANE_BAD_PARAMETER, -1, "out of memory");
         goto done;
     }
@@ -171,8 +169,6 @@ int ctl_prepare(ctl_model *m, const double *par, crane_message *msg)
     }
 done:
     free(lin);
-    free(am);
-    free(lqr);
     return status;
 }
 
