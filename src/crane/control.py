@@ -192,7 +192,7 @@ class _Tuning(ctypes.Structure):
 
 
 def _lib():
-    lib = _native.lib()
+    lib = _native.lib(VARIABLES, AXES)
     sizes = (ctypes.c_size_t * 4)()
     lib.ctl_sizes(sizes)
     if (sizes[1], sizes[2], sizes[3]) != tuple(ctypes.sizeof(t) for t in (_AxisModel, _Lqr, _Tuning)):

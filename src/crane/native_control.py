@@ -7,7 +7,7 @@ variables each axis uses), as ``crane_config.h`` is from the crane's. The librar
 crane's core with the controller's sources, compiled with zig and named like the core
 (:mod:`crane.native_build`): by a hash of the sources, the headers and the flags.
 
-    python -m crane.native_control OUT_DIR     # writes OUT_DIR/ctl_config.h
+The tables are passed in (``crane.control`` is this module's client: the imports go one way).
 """
 from __future__ import annotations
 
@@ -37,12 +37,10 @@ def _table(c_name: str, count: str, rows) -> str:
             + "\n};\n")
 
 
-def header_text() -> str:
-    """The whole of ctl_config.h."""
-    from . import control
+def header_text(variables, axes) -> str:
+    """The whole of ctl_config.h, from the controller's variables and axes (crane.control)."""
     from .variables import PARAMETERS
 
-    variables = control.VARIABLES
     groups = {c: [v for v in variables if v.causality == c] for c in ("parameter", "input", "output")}
     index = {c: {v.name: i for i, v in enumerate(vs)} for c, vs in groups.items()}
 
@@ -62,11 +60,11 @@ def header_text() -> str:
     from . import outputs
     crane_in = {n: i for i, n in enumerate(outputs.INPUT_NAMES)}
     crane_out = {n: i for i, n in enumerate(outputs.OUTPUT_NAMES)}
-    axes = []
-    for axis in control.AXES:
+    rows = []
+    for axis in axes:
         ins = [crane_in[n] for n in axis.inputs]
         outs = [index["output"][n] for n in axis.inputs]
-        axes.append("    {%d, {%s}, {%s}, {%s}, %d, %d, %d, %d, {%s}}" % (
+        rows.append("    {%d, {%s}, {%s}, {%s}, %d, %d, %d, %d, {%s}}" % (
             len(ins), ", ".join(map(str, ins + [0] * (2 - len(ins)))),
             ", ".join(str(crane_out[n]) for n in axis.measured),
             ", ".join(str(index["input"][n]) for n in axis.measured),
@@ -96,31 +94,31 @@ def header_text() -> str:
         "    int ninputs, crane_inputs[2], crane_measured[6], measured[6], target, limit_a, limit_v;",
         "    int noutputs, outputs[2];",
         "} ctl_axis_def;",
-        f"static const ctl_axis_def CRANE_UNUSED CTL_AXES[{len(axes)}] = {{\n" + ",\n".join(axes) + "\n};",
+        f"static const ctl_axis_def CRANE_UNUSED CTL_AXES[{len(rows)}] = {{\n" + ",\n".join(rows) + "\n};",
         "", "#endif", ""])
 
 
-def write(out_dir) -> Path:
+def write(out_dir, variables, axes) -> Path:
     """Write ctl_config.h (and crane_config.h, which it includes) into out_dir."""
     out_dir = Path(out_dir)
     config.write(out_dir)
     path = out_dir / HEADER_NAME
-    path.write_text(header_text(), encoding="utf-8")
+    path.write_text(header_text(variables, axes), encoding="utf-8")
     return path
 
 
-def _library_name() -> str:
+def _library_name(variables, axes) -> str:
     digest = hashlib.sha256(" ".join(CFLAGS_PORTABLE).encode())
-    digest.update(config.header_text().encode() + header_text().encode())
+    digest.update(config.header_text().encode() + header_text(variables, axes).encode())
     for path in (*CORE_SOURCES, *CORE_HEADERS, *CONTROL_SOURCES, *CONTROL_HEADERS):
         digest.update(path.name.encode() + path.read_bytes())
     suffix = ".dll" if sys.platform == "win32" else ".dylib" if sys.platform == "darwin" else ".so"
     return f"{LIBRARY_PREFIX}{platform.machine()}-{digest.hexdigest()[:16]}{suffix}"
 
 
-def library_path() -> Path:
+def library_path(variables, axes) -> Path:
     """The compiled library, compiled first if needed (next to its sources, else a cache)."""
-    name = _library_name()
+    name = _library_name(variables, axes)
     cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "elastic-crane"
     candidates = [CONTROL_DIR / name, cache / name]
     for path in candidates:
@@ -135,7 +133,7 @@ def library_path() -> Path:
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
             with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
-                write(tmp)
+                write(tmp, variables, axes)
                 out = Path(tmp) / target.name
                 try:
                     toolchain.compile_shared(native_build.host_target(), [*CORE_SOURCES, *CONTROL_SOURCES],
@@ -176,15 +174,9 @@ def _bind(lib: ctypes.CDLL) -> ctypes.CDLL:
 _lib = None
 
 
-def lib() -> ctypes.CDLL:
-    """The loaded library (compiled on first use)."""
+def lib(variables, axes) -> ctypes.CDLL:
+    """The loaded library of the controller of these tables (compiled on first use)."""
     global _lib
     if _lib is None:
-        _lib = _bind(ctypes.CDLL(str(library_path())))
+        _lib = _bind(ctypes.CDLL(str(library_path(variables, axes))))
     return _lib
-
-
-if __name__ == "__main__":
-    if len(sys.argv) != 2:
-        sys.exit("usage: python -m crane.native_control OUT_DIR")
-    print(write(sys.argv[1]))

@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 from crane import native_build, native_control
-from crane.control import VARIABLES
+from crane.control import AXES, VARIABLES
 
 from . import sources, standalone
 from .description import checked
@@ -38,7 +38,7 @@ def build(out_dir: Path) -> list[Path]:
     variables = checked(VARIABLES)
     with tempfile.TemporaryDirectory(prefix="build_controller_") as tmp:
         tmp = Path(tmp)
-        native_control.write(tmp / "config")
+        native_control.write(tmp / "config", VARIABLES, AXES)
         core = standalone.Core((*native_build.CORE_SOURCES, *native_control.CONTROL_SOURCES),
                                native_build.CFLAGS_PORTABLE, native_build.CORE_DIR, tmp / "config",
                                model_dir=native_control.CONTROL_DIR, identifier=MODEL_IDENTIFIER)
