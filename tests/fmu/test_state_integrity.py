@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import struct
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,6 +29,9 @@ IN_VR = [i.vr for i in crane.INPUTS]
 OUT_VR = [o.vr for o in crane.OUTPUTS]
 DT = 0.01
 ERROR = 3
+# pythonfmu's binary reports an exception of the slave as fmi2Fatal; the slave has logged
+# the message at status error before (README, "Which FMU where")
+PYTHONFMU_FAILURE = 4
 # the standalone format (instance.c): a 72-byte header, then the saved instance (mode and
 # ready as int32; t0, the model's t0, the tolerance and the model's, parameters, inputs,
 # outputs, the model's parameters as doubles), then the core's state, then the CRC-32
@@ -159,11 +163,33 @@ def test_corrupt_standalone_states_are_refused_and_change_nothing(which, n, requ
         b.free()
 
 
+def _slave_class(crane_fmu, folder):
+    """The pythonfmu FMU's slave class, imported from the FMU's own resources."""
+    import importlib.util
+    import sys
+
+    resources = Path(extract(str(crane_fmu), str(folder))) / "resources"
+    sys.path.insert(0, str(resources))
+    try:
+        spec = importlib.util.spec_from_file_location("crane_slave_under_test",
+                                                      resources / "ElasticDualTrolleyCrane.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(resources))
+    return module
+
+
 def test_corrupt_pythonfmu_states_are_refused_and_change_nothing(crane_fmu, tmp_path):
     """The pythonfmu slave's state (a JSON header and the core's state) is refused in the
-    same 1,000 ways (its regions: the JSON header, the core's state, the checksum)."""
+    same 1,000 ways (its regions: the JSON header, the core's state, the checksum). The
+    slave raises, which pythonfmu's binary reports as fmi2Fatal, after which pythonfmu's
+    instance is unusable (FMI's fatal: a later call may crash the process): so the 1,000
+    go through the slave's own deserialization (the code the binary calls), and one
+    through the FMU, which must fail with status fatal and leave its state unchanged."""
     md = read_model_description(str(crane_fmu))
-    slave = instantiate_fmu(extract(str(crane_fmu), str(tmp_path)), md)
+    # pythonfmu passes messages on only with debug logging on
+    slave = instantiate_fmu(extract(str(crane_fmu), str(tmp_path / "fmu")), md, debug_logging=True)
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
     slave.exitInitializationMode()
@@ -178,14 +204,21 @@ def test_corrupt_pythonfmu_states_are_refused_and_change_nothing(crane_fmu, tmp_
         json_end = data.index(b"}") + 1
         regions = {"header": (0, json_end), "core state": (json_end, len(data) - 4),
                    "checksum": (len(data) - 4, len(data))}
+        module = _slave_class(crane_fmu, tmp_path / "slave")
+        from_bytes = module.ElasticDualTrolleyCrane._fmu_state_from_bytes
+        assert from_bytes(data)["model"] is not None          # the intact state is taken
         for kind, bad in corruptions(data, regions, 1000, seed=18):
-            with pytest.raises(FMICallException) as info:
-                slave.deSerializeFMUstate(bad)
-            assert info.value.status == ERROR, (kind, str(info.value))
+            with pytest.raises(module.FmuError, match="fmi2DeSerializeFMUstate: (corrupt|the bytes are not)"):
+                from_bytes(bad)
+        LOG.clear()
+        kind, bad = next(corruptions(data, regions, 1, seed=7))
+        with pytest.raises(FMICallException) as info:
+            slave.deSerializeFMUstate(bad)
+        assert info.value.status == PYTHONFMU_FAILURE, (kind, str(info.value))
+        assert "corrupt serialized state" in logged(), logged()
         state = slave.getFMUstate()
         assert bytes(slave.serializeFMUstate(state)) == data
         slave.freeFMUstate(state)
-        slave.deSerializeFMUstate(data)
     finally:
         slave.terminate()
         slave.freeInstance()

@@ -26,6 +26,9 @@ OUT_VR = [o.vr for o in crane.OUTPUTS]
 DT = 0.01
 FMUS = ("standalone_fmu", "fmi3_fmu", "crane_fmu")
 WARNING, ERROR = 1, 3
+# pythonfmu's binary reports an exception of the slave as fmi2Fatal (the slave has logged
+# the message at status error before)
+PYTHONFMU_FAILURE = 4
 
 
 @pytest.fixture(autouse=True)
@@ -121,14 +124,15 @@ def test_a_tolerance_outside_the_range_is_clamped_with_a_warning(which, given, u
 def test_a_tolerance_that_is_not_a_positive_number_is_an_error(which, bad, unzipped):
     md, folder = unzipped(which)
     fmi3 = md.fmiVersion.startswith("3")
-    slave = instantiate_fmu(folder, md, logger=fmi3_logger if fmi3 else None)
+    # pythonfmu passes messages on only with debug logging on
+    slave = instantiate_fmu(folder, md, debug_logging=True, logger=fmi3_logger if fmi3 else None)
     LOG.clear()
     with pytest.raises(FMICallException) as info:
         if fmi3:
             slave.enterInitializationMode(tolerance=bad, startTime=0.0)
         else:
             slave.setupExperiment(tolerance=bad, startTime=0.0)
-    assert info.value.status == ERROR
+    assert info.value.status == (PYTHONFMU_FAILURE if which == "crane_fmu" else ERROR)
     assert "tolerance" in logged(ERROR) and "not a positive number" in logged(ERROR), logged()
     slave.freeInstance()
 
