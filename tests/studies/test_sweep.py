@@ -73,7 +73,9 @@ def serial(grid, crane_fmu):
 def test_serial_grid_is_complete_and_plausible(serial):
     assert list(serial["run"]) == list(range(6))
     assert (serial["status"] == "ok").all(), serial["error"].tolist()
-    assert serial[list(METRICS)].drop(columns=["bounce_period"]).notna().all().all()
+    assert serial[list(METRICS)].drop(columns=["bounce_period", "swing_period"]).notna().all().all()
+    # 3 s leave less than two periods (4-7 s) of free swing: no swing period to measure
+    assert serial["swing_period"].isna().all()
     # tension grows with the payload: each rope carries about half the load and its own weight
     for m, part in serial.groupby("payload"):
         assert part["tension_max"].min() > 0.5 * m * 9.81
