@@ -6,6 +6,8 @@
     crane-scenarios list                  (the shipped scenarios)
     crane-scenarios sweep FILE [--workers N | --scheduler ADDRESS] [--out DIR] [--series] [--restart]
     crane-scenarios closed-loop [FILE ...] [--out DIR]   (anti-sway control, scenarios/closed_loop)
+    crane-scenarios animate RUN [RUN ...] [--out FILE.gif|.mp4] [--fps F] [--duration S]
+                            [--start S] [--end S] [--scale K] [--results DIR]
 """
 from __future__ import annotations
 
@@ -76,7 +78,54 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("--out", type=Path, default=Path("results-closed-loop"), metavar="DIR",
                    help="output folder (default: results-closed-loop)")
     k.add_argument("--jobs", "-j", type=int, default=None, metavar="N", help="worker processes")
+    a = sub.add_parser("animate", help="render a run as an animation (GIF; MP4 with ffmpeg)")
+    a.add_argument("runs", nargs="+",
+                   help="a run's CSV file, or its name in the results folder (e.g. "
+                        "case1/EA_2.8e4); several are drawn side by side")
+    a.add_argument("--results", type=Path, default=Path("results"), metavar="DIR",
+                   help="the folder run names are looked up in (default: results)")
+    a.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="the animation, .gif or .mp4 (default: the first run's CSV with .gif)")
+    a.add_argument("--fps", type=float, default=None, metavar="F",
+                   help="frames per second (default: 5)")
+    a.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="the animation's length in s (default: the time window's: real time)")
+    a.add_argument("--start", type=float, default=0.0, metavar="S",
+                   help="simulated time where the animation starts (s, default: 0)")
+    a.add_argument("--end", type=float, default=None, metavar="S",
+                   help="simulated time where it ends (s, default: the run's end)")
+    a.add_argument("--scale", type=float, default=None, metavar="K",
+                   help="draw the girder's deflection K times enlarged (default: a round "
+                        "factor that makes it visible; the picture says which)")
+    a.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     return p
+
+
+def run_geometry(csv: Path):
+    """The span and lug distance of a run's CSV, from the scenario file it was run from (a
+    paper scenario through its output folder's manifest, or a shipped closed-loop scenario);
+    the baseline crane's if neither knows the run."""
+    from .closed_loop import scenarios as closed_loop
+    from .common.animate import Geometry
+    from .paper import runner
+
+    return Geometry.of(runner.run_parameters(csv) or closed_loop.run_parameters(csv) or {})
+
+
+def _animate(args) -> int:
+    from .common.animate import FPS, AnimationError, animate, resolve
+
+    try:
+        csvs = [resolve(r, args.results) for r in args.runs]
+        out = args.out or csvs[0].with_suffix(".gif")
+        animate(csvs, out, fps=args.fps or FPS, duration=args.duration, start=args.start,
+                end=args.end, scale=args.scale, geometry=[run_geometry(c) for c in csvs],
+                progress=not args.quiet)
+    except AnimationError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    print(f"wrote {out}")
+    return 0
 
 
 def _closed_loop(args) -> int:
@@ -133,6 +182,8 @@ def main(argv=None) -> int:
             return _sweep(args, parser)
         if args.command == "closed-loop":
             return _closed_loop(args)
+        if args.command == "animate":
+            return _animate(args)
         files = _files(args, parser)
         scenarios = load_all(files)
         if args.command == "check":

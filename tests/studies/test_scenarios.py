@@ -212,6 +212,73 @@ def test_output_folder_report_and_manifest(outcome):
     assert not list(outcome.out.parent.glob(".results.partial-*"))
 
 
+def _gif_frames(path: Path) -> tuple[int, list[int]]:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        durations = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            durations.append(im.info["duration"])
+        return im.n_frames, durations
+
+
+def test_the_report_shows_case1_in_motion(outcome):
+    gif = outcome.out / "case1" / "animation.gif"
+    assert "](case1/animation.gif)" in (outcome.out / "report.md").read_text()
+    frames, durations = _gif_frames(gif)
+    assert frames == runner.ANIMATION["fps"] * runner.ANIMATION["duration"]
+    assert set(durations) == {1000 / runner.ANIMATION["fps"]}
+
+
+@pytest.mark.parametrize("fps, duration, window", [(4, 2.5, ()), (10, 1.0, ("--start", "30", "--end", "40"))])
+def test_animate_command_writes_the_requested_frames(outcome, tmp_path, capsys, fps, duration, window):
+    """``crane-scenarios animate NAME``: a run of the report by its name; as many frames as
+    fps x duration, each shown 1/fps s, every one different (the time stamp moves)."""
+    gif = tmp_path / "case1.gif"
+    rc = cli.main(["animate", "case1/EA_2.8e2", "--results", str(outcome.out), "--fps", str(fps),
+                   "--duration", str(duration), "--out", str(gif), *window])
+    assert rc == 0, capsys.readouterr().err
+    assert gif.stat().st_size > 10_000
+    frames, durations = _gif_frames(gif)
+    assert frames == round(fps * duration)
+    assert set(durations) == {1000 / fps}
+    assert "frames" in capsys.readouterr().err   # the progress bar
+
+
+def test_animate_command_names_what_is_wrong(outcome, tmp_path, capsys):
+    assert cli.main(["animate", "case1/nothing", "--results", str(outcome.out)]) == 1
+    err = capsys.readouterr().err
+    assert "no run 'case1/nothing'" in err and "case1/EA_2.8e2" in err
+    assert cli.main(["animate", "case1/EA_2.8e2", "--results", str(outcome.out),
+                     "--start", "70"]) == 1
+    assert "empty time window" in capsys.readouterr().err
+    assert cli.main(["animate", "case1/EA_2.8e2", "--results", str(outcome.out),
+                     "--out", str(tmp_path / "x.png")]) == 1
+    assert ".gif or .mp4" in capsys.readouterr().err
+
+
+def test_animation_geometry_comes_from_the_scenario(tmp_path):
+    """Span and lug distance are read from the run's scenario file through the manifest (the
+    industrial crane's differ from the baseline's), or from the closed-loop scenario of the
+    run's folder, else they are the baseline's."""
+    from crane_scenarios.cli import run_geometry
+    from crane_scenarios.closed_loop import scenarios as closed_loop
+    from crane_scenarios.common.animate import Geometry
+
+    path = ROOT / "scenarios" / "industrial.toml"
+    run = load(path).variants[0]
+    (tmp_path / "industrial").mkdir()
+    (tmp_path / runner.MANIFEST).write_text(json.dumps({"scenarios": {"industrial": {"file": str(path)}}}))
+    want = run.parameters()
+    assert (want.L, want.d) != (crane.Parameters().L, crane.Parameters().d)
+    assert run_geometry(tmp_path / "industrial" / f"{run.id}.csv") == Geometry(want.L, want.d)
+    assert run_geometry(tmp_path / "elsewhere" / "x.csv") == Geometry(crane.Parameters().L, crane.Parameters().d)
+    soft = closed_loop.run_parameters(tmp_path / "girder_travel" / "soft_girder_lqr-elastic.csv")
+    assert soft["girder.EIw"] == 1.5e3 and soft["rope1.EA"] == crane.Parameters().EA1
+    assert closed_loop.run_parameters(tmp_path / "girder_travel" / "nothing_lqr.csv") is None
+
+
 def test_report_verdicts(outcome):
     verdicts = {f.id: r.holds for f, r in outcome.findings}
     assert None not in verdicts.values()

@@ -118,7 +118,7 @@ def finding(sc, m) -> list[str]:
     return lines
 
 
-def write(path: Path, scenarios, measured: dict, fmus, seconds: float) -> Path:
+def write(path: Path, scenarios, measured: dict, fmus, seconds: float, animation=None) -> Path:
     lines = ["# Closed-loop anti-sway control", "",
              f"FMUs: `{Path(fmus[0]).name}`, `{Path(fmus[1]).name}`; master: fmpy in libcosim's "
              f"(Jacobi) order; {sum(len(v) for v in measured.values())} runs in {seconds:.1f} s.",
@@ -130,6 +130,8 @@ def write(path: Path, scenarios, measured: dict, fmus, seconds: float) -> Path:
              "arrival: the drive first within 1 cm of the target and staying there. The controller "
              "is designed once on the rigid crane (N = M = 0), except *LQR (elastic design)*, designed "
              "on each variant's own elastic linearization.", ""]
+    if animation:
+        lines += [f"![The move under the trapezoid and under the LQR ({animation})]({animation})", ""]
     for sc in scenarios:
         m = measured[sc.name]
         folder = path.parent / sc.name

@@ -208,8 +208,48 @@ def run(paths, out="results-closed-loop", fmus=None, workers=None, progress=prin
         from . import report
         for sc in scenarios:
             report.figures(sc, staging / sc.name)
-        report.write(staging / "closed_loop.md", scenarios, measured, fmus, time.perf_counter() - t0)
+        animation = _animation(scenarios[0], staging, progress)
+        report.write(staging / "closed_loop.md", scenarios, measured, fmus, time.perf_counter() - t0,
+                     animation=animation)
     return out
+
+
+ANIMATION = dict(fps=5, duration=9.0)   # 45 frames of two cranes: about 2-3 s to render
+
+
+def _crane(sc: ClosedLoopScenario, v: Variant) -> dict:
+    """The FMU parameters of variant v's crane (name -> value)."""
+    from crane import Parameters
+
+    return Parameters.from_fmi({**sc.crane, **v.crane}).to_fmi()
+
+
+def _animation(sc: ClosedLoopScenario, staging: Path, progress) -> str:
+    """The first variant under the trapezoid and under the LQR, side by side, as a GIF; its
+    path in the output folder."""
+    from ..common.animate import Geometry, animate
+
+    v = sc.variants[0]
+    t0 = time.perf_counter()
+    geometry = Geometry.of(_crane(sc, v))
+    animate([staging / sc.name / f"{v.id}_{mode}.csv" for mode in ("trapezoid", "lqr")],
+            staging / sc.name / "animation.gif", titles=[f"{v.id}: trapezoid", f"{v.id}: LQR"],
+            geometry=[geometry, geometry], progress=False, **ANIMATION)
+    progress(f"animation of {sc.name}: {v.label}, trapezoid and LQR ({time.perf_counter() - t0:.1f} s)")
+    return f"{sc.name}/animation.gif"
+
+
+def run_parameters(csv) -> dict | None:
+    """The crane's FMU parameters of a run written by :func:`run` (``<scenario>/<variant>_<mode>.csv``
+    of a shipped closed-loop scenario); None if the CSV is not such a run."""
+    csv = Path(csv)
+    for path in shipped():
+        sc = load(path)
+        if sc.name == csv.parent.name:
+            for v in sc.variants:
+                if csv.stem.startswith(v.id + "_") and csv.stem[len(v.id) + 1:] in (*MODES, ELASTIC):
+                    return _crane(sc, v)
+    return None
 
 
 def shipped() -> list[Path]:

@@ -133,7 +133,8 @@ def parameter_table(scenario) -> list[str]:
     return lines + [""]
 
 
-def write(path, scenarios, measured, evaluated, fmu_path=None, seconds=None) -> Path:
+def write(path, scenarios, measured, evaluated, fmu_path=None, seconds=None,
+          animation=None) -> Path:
     path = Path(path)
     held = sum(1 for _, r in evaluated if r.holds)
     failed = [f.id for f, r in evaluated if r.holds is False]
@@ -147,6 +148,8 @@ def write(path, scenarios, measured, evaluated, fmu_path=None, seconds=None) -> 
              f"Findings: {held} hold, {len(failed)} do not hold"
              + (f" ({', '.join(failed)})" if failed else "")
              + f", {sum(1 for _, r in evaluated if r.holds is None)} not evaluated.", ""]
+    if animation:
+        lines += [f"![The crane in motion: {animation} (crane-scenarios animate)]({animation})", ""]
     lines += [
         "The model: a simply supported elastic girder (N sine modes in each bending plane), two "
         "driven trolleys on it, two axially elastic ropes with distributed mass (M axial modes "

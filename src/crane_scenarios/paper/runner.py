@@ -95,6 +95,42 @@ class Outcome:
     seconds: float
 
 
+ANIMATION = dict(fps=5, duration=12.0)   # 60 frames: about 2 s to render, 0.3 MB
+
+
+def _animation(s, staging: Path, progress) -> str | None:
+    """The first variant of scenario s as an animation next to its CSV; its path in the
+    output folder (None for a scenario without variants)."""
+    from ..common.animate import Geometry, animate
+
+    if not s.variants:
+        return None
+    r = s.variants[0]
+    t0 = time.perf_counter()
+    animate(staging / s.name / f"{r.id}.csv", staging / s.name / "animation.gif",
+            titles=[f"{s.name}: {r.label}"], geometry=[Geometry.of(r.parameters().to_fmi())],
+            progress=False, **ANIMATION)
+    progress(f"animation of {s.name}: {r.label} ({time.perf_counter() - t0:.1f} s)")
+    return f"{s.name}/animation.gif"
+
+
+def run_parameters(csv) -> dict | None:
+    """The FMU parameters of the run written to ``csv`` in an output folder of :func:`run`
+    (name -> value), from its scenario file named in the folder's manifest; None if the
+    CSV is not such a run."""
+    from ..common.scenario import load
+
+    csv = Path(csv).resolve()
+    scenario_folder = csv.parent
+    manifest = scenario_folder.parent / MANIFEST   # the output folder's
+    if not manifest.is_file():
+        return None
+    entry = json.loads(manifest.read_text()).get("scenarios", {}).get(scenario_folder.name)
+    if not entry or not Path(entry["file"]).is_file():
+        return None
+    return next((r.parameters().to_fmi() for r in load(entry["file"]).runs if r.id == csv.stem), None)
+
+
 def run(scenarios, out="results", fmu=None, workers=None, progress=print) -> Outcome:
     """Run every run of every scenario through the FMU and write the output folder."""
     from . import findings as findings_mod
@@ -158,15 +194,17 @@ def run(scenarios, out="results", fmu=None, workers=None, progress=print) -> Out
                             progress(f"figures of {sname}: {len(files)} PNG ({secs:.1f} s)")
             measured = {s.name: (s, metrics.measure(s, results[s.name])) for s in scenarios}
             evaluated = findings_mod.evaluate(measured)
+            animation = _animation(scenarios[0], staging, progress)
             seconds = time.perf_counter() - t_start
             report.write(staging / "report.md", scenarios, measured, evaluated,
-                         fmu_path=fmu_path, seconds=seconds)
+                         fmu_path=fmu_path, seconds=seconds, animation=animation)
             manifest = {
                 "tool": "crane-scenarios",
                 "fmu": str(fmu_path),
                 "scenarios": {s.name: {"file": str(s.path), "runs": [f"{s.name}/{r.id}.csv" for r in s.runs],
                                        "figures": [f"{s.name}/{f}" for f in figure_files.get(s.name, [])]}
                               for s in scenarios},
+                "animation": animation,
                 "findings": {f.id: (None if r.holds is None else bool(r.holds)) for f, r in evaluated},
                 "seconds": round(seconds, 2),
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
