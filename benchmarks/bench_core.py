@@ -5,6 +5,7 @@ from the undeformed start, and the stiff validation crane (l = 3.5 m), at 10 ms 
 steps, and reports wall time, simulated seconds per wall second and the cost of one
 evaluation of the equations of motion.
 """
+from record import Recorder  # first: it notes the load before the benchmark
 import subprocess
 import tempfile
 import time
@@ -47,6 +48,8 @@ def evaluation_cost(N, M, count=100_000):
 
 
 def main():
+    rec = Recorder("bench_core", "The model core's direct solve (crane.simulate), best of 3")
+    rows, costs = [], []
     print(f"{'run':32s} {'wall (s)':>9s} {'x real time':>12s} {'evals':>8s} {'us/eval*':>9s}")
     for name, (p, drive) in RUNS.items():
         accel = step_accelerations(0.01, girder=drive)
@@ -56,11 +59,19 @@ def main():
             m.advance((i + 1) * 0.01, accel(i * 0.01))
         nfev = m.stats["nfev"]
         print(f"{name:32s} {wall:9.3f} {60 / wall:12.0f} {nfev:8d} {wall / nfev * 1e6:9.2f}")
+        rows.append([name, round(wall, 3), round(60 / wall), nfev, round(wall / nfev * 1e6, 2)])
     print("* wall time per evaluation, integrator and Python loop included")
     for N, M in ((3, 1), (7, 3), (10, 10)):
         cost = evaluation_cost(N, M)
         print(f"one evaluation of the equations, N = {N:2d}, M = {M:2d} "
               f"(n = {2 * N + 2 * M + 4:2d}): {cost * 1e6:.2f} us")
+        costs.append([N, M, 2 * N + 2 * M + 4, round(cost * 1e6, 2)])
+    rec.table("60 s simulated at 10-ms communication steps", ["run", "wall (s)", "x real time",
+              "evaluations", "wall per evaluation (us)"], rows,
+              "Wall per evaluation includes the integrator and the Python loop.")
+    rec.table("One evaluation of the equations of motion (kinematics, mass matrix, forces, "
+              "constraint, Cholesky solve), timed in C", ["N", "M", "n", "us"], costs)
+    rec.write()
 
 
 if __name__ == "__main__":

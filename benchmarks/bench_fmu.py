@@ -18,6 +18,7 @@ direct solve.
 """
 from __future__ import annotations
 
+from record import Recorder  # first: it notes the load before the benchmark
 import argparse
 import ctypes
 import shutil
@@ -194,6 +195,8 @@ def main(argv=None) -> int:
           f"{n_out} outputs read every step; best of {args.repeat} runs")
     print(f"{'run':<24}{'wall s':>8}{'x direct':>10}{'sim s / wall s':>16}{'max |FMU - direct|':>20}  floors")
     print(f"{'direct solve':<24}{t_direct:8.3f}{1.0:10.2f}{T_END / t_direct:16.0f}")
+    rec = Recorder("bench_fmu", "The pythonfmu FMU through fmpy against the direct solve")
+    rows = [["direct solve", round(t_direct, 3), 1.0, round(T_END / t_direct), "", ""]]
     verdicts = {}
     for label, t, values in runs:
         dev = float(np.max(np.abs(values - reference)))
@@ -201,6 +204,14 @@ def main(argv=None) -> int:
         ok = ratio <= MAX_RATIO and factor >= MIN_REAL_TIME_FACTOR and dev <= 1e-6
         verdicts[label] = ok
         print(f"{label:<24}{t:8.3f}{ratio:10.2f}{factor:16.0f}{dev:20.1e}  {'met' if ok else 'MISSED'}")
+        rows.append([label, round(t, 3), round(ratio, 2), round(factor), f"{dev:.1e}", "met" if ok else "MISSED"])
+    rec.table(f"60-s baseline, {int(round(T_END / DT))} steps of {DT * 1e3:g} ms, every output read "
+              f"every step, best of {args.repeat}", ["run", "wall (s)", "x direct", "x real time",
+                                                     "max abs(FMU - direct)", "floors"], rows,
+              f"Floors: at most {MAX_RATIO} x the direct solve, at least {MIN_REAL_TIME_FACTOR:.0f} x "
+              "real time, within 1e-6 of the direct solve. The FMI-call loop is the FMU's cost as a "
+              "compiled importer sees it; simulate_fmu and FMU2Slave add fmpy's own Python per step.")
+    rec.write()
     print(f"floors: FMU at most {MAX_RATIO} x the direct solve, at least {MIN_REAL_TIME_FACTOR:.0f} x "
           "faster than real time, results within 1e-6 of the direct solve")
     print("simulate_fmu and the FMU2Slave methods add fmpy's own Python work per step (input "

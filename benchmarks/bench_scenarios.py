@@ -10,6 +10,7 @@ time, if any, is printed separately. Prints numbers; asserts nothing.
 """
 from __future__ import annotations
 
+from record import Recorder  # first: it notes the load before the benchmark
 import argparse
 import os
 import shutil
@@ -60,6 +61,12 @@ def main(argv=None) -> int:
         verdict = "within the goal" if best <= GOAL else ("within the limit" if best <= LIMIT else "OVER THE LIMIT")
         print(f"crane-scenarios run --all: best {best:.1f} s, median {sorted(times)[len(times) // 2]:.1f} s "
               f"of {len(times)} (goal {GOAL:.0f} s, limit {LIMIT:.0f} s: {verdict})")
+        rec = Recorder("bench_scenarios", "crane-scenarios run --all, the whole paper")
+        rec.table(f"crane-scenarios run --all (27 runs of 60 s, the figures, the report, the "
+                  f"animation) on {args.jobs or os.cpu_count()} process(es)",
+                  ["repetition", "wall (s)"], [[i + 1, round(t, 1)] for i, t in enumerate(times)],
+                  f"Best {best:.1f} s (goal {GOAL:.0f} s, limit {LIMIT:.0f} s: {verdict}).")
+        rec.write()
         if args.keep:
             if args.keep.exists():
                 shutil.rmtree(args.keep)

@@ -21,6 +21,7 @@ pythonfmu FMU, or if the results differ by more than 1e-12.
 """
 from __future__ import annotations
 
+from record import Recorder  # first: it notes the load before the benchmark
 import argparse
 import subprocess
 import sys
@@ -94,6 +95,13 @@ def main(argv=None) -> int:
     print(f"  largest difference: vs direct {err_direct:.1e} ({name_direct}), "
           f"vs pythonfmu {err_py:.1e} ({name_py})")
     ok = t_standalone <= t_direct and t_standalone < t_pythonfmu and max(err_direct, err_py) <= 1e-12
+    rec = Recorder("bench_standalone", "The standalone FMU (FMI 2.0) in a C host")
+    rec.table(f"60-s baseline, 10-ms steps, best of {args.repeat}; the C host's own clock around "
+              "its step loop", ["run", "wall (s)", "x real time", "x the standalone FMU's time"],
+              [[label, round(t, 3), round(T_END / t), round(t / t_standalone, 2)] for label, t in rows],
+              f"Largest difference of the standalone FMU's outputs: {err_direct:.1e} against the "
+              f"direct solve ({name_direct}), {err_py:.1e} against the pythonfmu FMU ({name_py}).")
+    rec.write()
     if not ok:
         print("FAILED: the standalone FMU must be at least as fast as the direct solve, faster "
               "than the pythonfmu FMU, and agree with both to 1e-12")

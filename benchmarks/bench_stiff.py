@@ -24,6 +24,7 @@ structural damping of a welded steel girder (girder.zeta = 0.02) and a wire rope
 table is printed and appended, with machine, date and load, to --results (default
 benchmarks/results/bench_stiff.txt).
 """
+from record import Recorder  # first: it notes the load before the benchmark
 import argparse
 import datetime
 import os
@@ -80,6 +81,7 @@ def main():
     parser.add_argument("--results", type=Path,
                         default=Path(__file__).resolve().parent / "results" / "bench_stiff.txt")
     args = parser.parse_args()
+    rec, rows = Recorder("bench_stiff", "The explicit method against the automatic choice on stiff cranes"), []
     load = os.getloadavg()
     lines = [f"bench_stiff {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
              f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores), load "
@@ -104,6 +106,8 @@ def main():
                      f"{method:>10s} {rt_exp:10.3g}{partial:4s} {rt_auto:10.3g} {rt_auto / rt_exp:9.3g} "
                      f"{stiff:>11s}")
         print(lines[-1])
+        rows.append([name, f"{p.n_girder}, {p.n_rope}", round(omega), method,
+                     f"{rt_exp:.3g}{partial}", f"{rt_auto:.3g}", f"{rt_auto / rt_exp:.3g}", stiff])
     lines.append(f"load {os.getloadavg()[0]:.2f} at the end. |l|max: the highest eigenvalue the "
                  "core estimates; x rt: simulated seconds per wall second (60 s, direct solve); "
                  "(t s): the explicit run was stopped after --budget seconds of wall time at t; "
@@ -112,6 +116,13 @@ def main():
     args.results.parent.mkdir(parents=True, exist_ok=True)
     with args.results.open("a") as f:
         f.write("\n".join(lines) + "\n\n")
+    rec.table(f"60 s simulated at {args.dt * 1e3:g}-ms steps, direct solve; x real time = simulated "
+              "seconds per wall second", ["crane", "N, M", "|lambda|max (1/s)", "automatic choice",
+                                          "explicit x real time", "automatic x real time", "speed-up",
+                                          "solver.method = 2 x real time"], rows,
+              f"(t s): the explicit run was stopped after --budget = {args.budget:g} s of wall "
+              "time at t; (auto): the automatic choice is the stiff method already.")
+    rec.write()
 
 
 if __name__ == "__main__":

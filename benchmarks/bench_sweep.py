@@ -41,6 +41,7 @@ memory over a 1,000-sample sweep.
 """
 from __future__ import annotations
 
+from record import Recorder  # first: it notes the load before the benchmark
 import argparse
 import shutil
 import subprocess
@@ -55,6 +56,7 @@ import psutil
 ROOT = Path(__file__).resolve().parent.parent
 CASE1 = (ROOT / "scenarios" / "case1.toml").as_posix()
 MiB, MB = 2**20, 1e6
+REC = Recorder("bench_sweep", "Sweeps on Dask: speed-up, overhead, the client's memory")
 
 
 class OthersCPU:
@@ -185,6 +187,7 @@ def industrial(fmu) -> None:
 
     s = load(ROOT / "scenarios" / "industrial.toml")
     print(f"industrial crane, {s.duration:g} s per run (best of 3)")
+    rows = []
     for run in s.variants:
         p = Parameters.from_fmi(run.start_values)
         direct, through_fmu = [], []
@@ -199,6 +202,11 @@ def industrial(fmu) -> None:
         print(f"  {run.label:>5}: direct solve {dw:.2f} s wall = {s.duration / dw:.0f}x real time "
               f"({s.duration / dc:.0f}x per CPU second); FMU (fmpy simulate_fmu) {fw:.2f} s = "
               f"{s.duration / fw:.0f}x ({s.duration / fc:.0f}x per CPU second)")
+        rows.append([run.label, round(s.duration / dw), round(s.duration / dc),
+                     round(s.duration / fw), round(s.duration / fc)])
+    REC.table(f"The industrial crane, {s.duration:g} s per run, best of 3 (x real time)",
+              ["payload", "direct solve", "direct, per CPU second", "FMU (simulate_fmu)",
+               "FMU, per CPU second"], rows)
 
 
 def wait_until_quiet(limit: float) -> str:
@@ -300,7 +308,7 @@ def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
     if quiet_wait:
         print(f"  {wait_until_quiet(quiet_wait)}")
     before, first = serial(0)
-    ratios, overheads, ceilings = [], [], []
+    ratios, overheads, ceilings, rows = [], [], [], []
     for k in range(1, repeat + 1):
         if quiet_wait:
             print(f"  {wait_until_quiet(quiet_wait)}")
@@ -331,9 +339,19 @@ def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
               f"identical: {same}")
         before = after
         ceilings.append(machine_ceiling(fmu, tmp))
+        rows.append([k, round(t_par, 2), round(t_serial, 2), round(t_serial / t_par, 2),
+                     round(ceilings[-1], 2), round(100 * overhead / mean_run, 1),
+                     round(gap * 1e3, 1), str(same), str(quiet)])
     print(f"  every repetition: speed-up {', '.join(f'{r:.2f}' for r in ratios)}x; overhead "
           f"{', '.join(f'{100 * o:.1f}' for o in overheads)} % of a run; the machine's ceiling "
           f"{', '.join(f'{c:.2f}' for c in ceilings)}x")
+    REC.table(f"{runs} baseline runs of 60 s: the sweep's 2-worker LocalCluster against the same runs "
+              "serially in process (the mean of the serial sweeps before and after)",
+              ["repetition", "cluster (s)", "serial (s)", "speed-up", "the machine's ceiling",
+               "overhead (% of a run)", "gap between runs (ms)", "metrics identical",
+               "other processes meanwhile"], rows,
+              "The ceiling: the same runs in two plain processes at once against one alone, "
+              "measured after each repetition.")
     observer.close()
     return cluster
 
@@ -341,6 +359,7 @@ def speed(fmu, runs: int, repeat: int, tmp: Path, quiet_wait: float = 0.0):
 def memory(fmu, n: int, tmp: Path, cluster) -> None:
     """Part 2."""
     path = samples(tmp, n)
+    rows = []
     for where in (["--scheduler", cluster.scheduler_address], ["--workers", "2"]):
         out = tmp / f"samples-out-{where[0][2:]}"
         cmd = [sys.executable, "-m", "crane_scenarios", "sweep", str(path), *where,
@@ -360,7 +379,12 @@ def memory(fmu, n: int, tmp: Path, cluster) -> None:
         print(f"  client peak RSS over its whole run {peak / MiB:.1f} MiB = {peak / MB:.1f} MB; RSS "
               + ", ".join(f"{v / MiB:.1f} MiB at {k}" for k, v in at.items())
               + f"; its sampler/figure child processes peaked at {kids / MiB:.1f} MiB")
+        rows.append([where[0], round(t_s, 1), int((df["status"] == "ok").sum()),
+                     round(peak / MiB, 1), round(at["half"] / MiB, 1), str(quiet)])
         shutil.rmtree(out)
+    REC.table(f"{n} Latin hypercube samples of 10 s through `crane-scenarios sweep`: the client",
+              ["cluster", "wall (s)", "runs ok", "peak RSS (MiB)", "RSS at half (MiB)",
+               "other processes meanwhile"], rows)
 
 
 def main(argv=None) -> int:
@@ -389,6 +413,7 @@ def main(argv=None) -> int:
     finally:
         cluster.close()
         shutil.rmtree(tmp, ignore_errors=True)
+    REC.write()
     return 0
 
 
