@@ -30,11 +30,11 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-for p in (ROOT, ROOT / "fmu_src"):
+for p in (ROOT,):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-import build_fmu  # noqa: E402
+from crane_build import cli as build_fmu  # noqa: E402  (DEFAULT_OUT, FMU_FILENAME, build, is_stale)
 import crane  # noqa: E402
 from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402

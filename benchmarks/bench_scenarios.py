@@ -32,9 +32,9 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
 
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "fmu_src"), str(ROOT)]
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)]
                                         + [x for x in env.get("PYTHONPATH", "").split(os.pathsep) if x])
-    sys.path[:0] = [str(ROOT / "fmu_src"), str(ROOT)]
+    sys.path[:0] = [str(ROOT)]
     from crane_scenarios.common.fmus import ensure_fmu
 
     t = time.perf_counter()

@@ -1,5 +1,4 @@
-"""Benchmark: the standalone FMU in a C host against the direct solve from Python and the
-pythonfmu FMU in the same C host, in one run.
+"""Benchmark: the standalone FMU in a C host against the direct solve from Python, in one run.
 
     python benchmarks/bench_standalone.py [--out DIR] [--repeat N]
 
@@ -10,14 +9,14 @@ over 0-15 s, cruise, back to 0 at 60 s, as accelerations held over each 10-ms st
   dist/standalone/ElasticDualTrolleyCrane.fmu: per step fmi2SetReal (3 inputs), fmi2DoStep,
   fmi2GetReal (every output); its own clock around the step loop (no start-up, no printing);
 - direct:  crane.simulate in this process (CraneModel stepped every 10 ms, a ctypes call per
-  step, outputs recorded);
-- C host, pythonfmu: the same host driving dist/ElasticDualTrolleyCrane.fmu (its binary
-  starts the recorded Python in the host process).
+  step, outputs recorded).
 
-Best of N each. Prints the times, the ratios (standalone against the direct solve and against
-the pythonfmu FMU) and the real-time factors, and the largest difference between the runs'
-results. Exit status 1 if the standalone FMU is slower than the direct solve or than the
-pythonfmu FMU, or if the results differ by more than 1e-12.
+(The pythonfmu FMU runs pythonfmu's own binary, which a host without Python cannot load: it
+is not in this comparison; benchmarks/bench_fmu.py measures it in fmpy.)
+
+Best of N each. Prints the times, the ratio and the real-time factors, and the largest
+difference between the runs' results. Exit status 1 if the standalone FMU is slower than the
+direct solve, or if the results differ by more than 1e-12.
 """
 from __future__ import annotations
 
@@ -30,11 +29,11 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-for p in (ROOT, ROOT / "fmu_src", ROOT / "tests"):
+for p in (ROOT / "tests",):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-import build_fmu  # noqa: E402
+from crane_build import cli as build_fmu  # noqa: E402  (DEFAULT_OUT, FMU_FILENAME, build, is_stale)
 from fmpy import extract, read_model_description  # noqa: E402
 from crane_build.standalone import FMI2_FILENAME  # noqa: E402
 from support.standalone import (DT, GIRDER_TRAVEL, compile_linux_host, direct_solve,  # noqa: E402
@@ -73,8 +72,8 @@ def main(argv=None) -> int:
                         help="folder of the built FMUs (built there if missing or stale)")
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args(argv)
-    crane_fmu, standalone = args.out / build_fmu.FMU_FILENAME, args.out / FMI2_FILENAME
-    if build_fmu.is_stale(crane_fmu) or not standalone.is_file():
+    standalone = args.out / FMI2_FILENAME
+    if build_fmu.is_stale(args.out / build_fmu.FMU_FILENAME) or not standalone.is_file():
         build_fmu.build(args.out)
     with tempfile.TemporaryDirectory(prefix="bench_standalone_") as tmp:
         work = Path(tmp)
@@ -82,29 +81,24 @@ def main(argv=None) -> int:
         inputs = write_inputs(work / "inputs.csv", step_inputs(GIRDER_TRAVEL, round(T_END / DT)))
         t_standalone, r_standalone = host_run(host, standalone, work, inputs, args.repeat)
         t_direct, r_direct = direct_run(args.repeat)
-        t_pythonfmu, r_pythonfmu = host_run(host, crane_fmu, work, inputs, args.repeat)
-    rows = [("C host, standalone FMU", t_standalone), ("direct solve (Python)", t_direct),
-            ("C host, pythonfmu FMU", t_pythonfmu)]
+    rows = [("C host, standalone FMU", t_standalone), ("direct solve (Python)", t_direct)]
     print(f"60-s baseline, 10-ms steps, best of {args.repeat}:")
     for label, t in rows:
         print(f"  {label:24s} {t:7.3f} s  {T_END / t:7.0f} x real time")
     print(f"  direct / standalone:    {t_direct / t_standalone:.2f}")
-    print(f"  pythonfmu / standalone: {t_pythonfmu / t_standalone:.2f}")
     err_direct, name_direct = max_error(r_standalone, r_direct)
-    err_py, name_py = max_error(r_standalone, r_pythonfmu)
-    print(f"  largest difference: vs direct {err_direct:.1e} ({name_direct}), "
-          f"vs pythonfmu {err_py:.1e} ({name_py})")
-    ok = t_standalone <= t_direct and t_standalone < t_pythonfmu and max(err_direct, err_py) <= 1e-12
+    print(f"  largest difference: vs direct {err_direct:.1e} ({name_direct})")
+    ok = t_standalone <= t_direct and err_direct <= 1e-12
     rec = Recorder("bench_standalone", "The standalone FMU (FMI 2.0) in a C host")
     rec.table(f"60-s baseline, 10-ms steps, best of {args.repeat}; the C host's own clock around "
               "its step loop", ["run", "wall (s)", "x real time", "x the standalone FMU's time"],
               [[label, round(t, 3), round(T_END / t), round(t / t_standalone, 2)] for label, t in rows],
-              f"Largest difference of the standalone FMU's outputs: {err_direct:.1e} against the "
-              f"direct solve ({name_direct}), {err_py:.1e} against the pythonfmu FMU ({name_py}).")
+              f"Largest difference of the standalone FMU's outputs against the direct solve: "
+              f"{err_direct:.1e} ({name_direct}).")
     rec.write()
     if not ok:
-        print("FAILED: the standalone FMU must be at least as fast as the direct solve, faster "
-              "than the pythonfmu FMU, and agree with both to 1e-12")
+        print("FAILED: the standalone FMU must be at least as fast as the direct solve and "
+              "agree with it to 1e-12")
     return 0 if ok else 1
 
 

@@ -158,7 +158,7 @@ def client_memory(cmd, out: Path, every=0.1):
         try:
             rss, peak = _kib(proc.pid, "VmRSS"), max(peak, _kib(proc.pid, "VmHWM"))
             for c in ps.children():
-                if any("crane_scenarios.sweep_" in a for a in c.cmdline()):   # sampler, figures
+                if any("crane_scenarios.sweeps." in a for a in c.cmdline()):   # sampler, figures
                     kids[c.pid] = max(kids.get(c.pid, 0.0), _kib(c.pid, "VmHWM"))
         except (OSError, psutil.Error):   # it exited meanwhile
             break
