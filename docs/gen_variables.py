@@ -80,7 +80,8 @@ def markdown() -> str:
         f"variable `time` (value reference {FMI3_TIME_VR}) besides.", "",
         *table(fmus["crane"]), "",
         "## The controller FMU", "",
-        "`AntiSwayController.fmu`: its inputs carry the names of the crane outputs they are "
+        "`standalone/AntiSwayController.fmu` and `standalone/AntiSwayController-fmi3.fmu` "
+        "(the controller in C): its inputs carry the names of the crane outputs they are "
         "connected to, its outputs those of the crane inputs; `design.*` is the crane model "
         "the controller is designed on (the rigid crane, N = M = 0, by default).", "",
         *table(fmus["controller"]), ""]

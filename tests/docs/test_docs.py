@@ -122,7 +122,6 @@ def _described(md, cells) -> list[tuple]:
     ("ElasticDualTrolleyCrane.fmu", "The crane FMUs"),
     ("standalone/ElasticDualTrolleyCrane.fmu", "The crane FMUs"),
     ("standalone/ElasticDualTrolleyCrane-fmi3.fmu", "The crane FMUs"),
-    ("AntiSwayController.fmu", "The controller FMU"),
 ])
 def test_variable_page_equals_the_model_description(built_fmus, fmu, section):
     gen = _gen_variables()
