@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..common.analysis import sine_fit, spectrum
+from ..common.analysis import crossing_period, sine_fit, spectrum
 
 # name -> (unit, description)
 METRICS = {
@@ -45,15 +45,18 @@ NO_SWING = 1e-9   # rad, peak-to-peak: below it the swing period is NaN
 FREE_PERIODS = 2.0   # periods of free swing the swing period needs
 
 
-def free_swing_period(t, angle) -> float:
-    """Period (s) of a free swing: a sine fit of angle(t) (rad) started from its spectral
-    peak; NaN if the record holds less than FREE_PERIODS periods or no swing."""
-    if len(t) < 8 or np.ptp(angle) <= NO_SWING:
+def free_swing_period(t, angle, free) -> float:
+    """Period (s) of the swing where it is free (``free``: a mask of t): a sine fit of the
+    angle (rad) there, started from the period of its crossings of the mean (with
+    hysteresis, so that a small faster vibration on the swing makes none); NaN without a
+    swing or with less than FREE_PERIODS periods free."""
+    tf, x = t[free], angle[free]
+    if len(tf) < 8 or np.ptp(x) <= NO_SWING:
         return float("nan")
-    guess = peak_period(t, angle)
-    if not np.isfinite(guess) or t[-1] - t[0] < FREE_PERIODS * guess:
+    guess = crossing_period(tf, x)
+    if not np.isfinite(guess) or tf[-1] - tf[0] < FREE_PERIODS * guess:
         return float("nan")
-    period, _, _ = sine_fit(t, angle, guess)
+    period, _, _ = sine_fit(tf, x, guess)
     return period
 
 
@@ -98,7 +101,7 @@ def measure(result, t_rest: float, elastic: bool) -> dict:
     out["tension_max"] = float(max(result["rope1.tension"].max(), result["rope2.tension"].max()))
     out["pitch_max"] = _max_abs(result, ("cargo.pitch",))
     ax = max(("thetaX", "thetaY"), key=lambda a: np.ptp(result[f"rope1.{a}"][rest]) if rest.any() else 0)
-    period = free_swing_period(t[rest], result[f"rope1.{ax}"][rest])
+    period = free_swing_period(t, result[f"rope1.{ax}"], rest)
     out["swing_period"] = period
     if elastic:
         f_min = BOUNCE_ABOVE_SWING / period if np.isfinite(period) else 0.0
