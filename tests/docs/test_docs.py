@@ -122,6 +122,8 @@ def _described(md, cells) -> list[tuple]:
     ("ElasticDualTrolleyCrane.fmu", "The crane FMUs"),
     ("standalone/ElasticDualTrolleyCrane.fmu", "The crane FMUs"),
     ("standalone/ElasticDualTrolleyCrane-fmi3.fmu", "The crane FMUs"),
+    ("standalone/AntiSwayController.fmu", "The controller FMU"),
+    ("standalone/AntiSwayController-fmi3.fmu", "The controller FMU"),
 ])
 def test_variable_page_equals_the_model_description(built_fmus, fmu, section):
     gen = _gen_variables()
