@@ -1,38 +1,8 @@
 """The controller's design and law as they were in Python (numpy, scipy) before the C library:
 the tests' reference for the C design (control.h), run on the same design models.
 
-Anti-sway control of the crane: LQR and ZVD designed on the model's own linearization.
-
-Each drive axis is controlled on its own: the girder travel (input ``girder.a``, swing
-theta_y of both ropes) and the trolley traverse (``trolley1.a`` = ``trolley2.a``, both
-trolleys together, swing theta_x). The design model of an axis is the part of
-``crane.linearize`` (of the design parameters: by default the rigid crane, N = M = 0) that
-the axis's input reaches from rest, its controllable subspace.
-
-Modes (the FMU's Integer parameter ``mode``):
-
-- ``lqr``: discrete state feedback on position error, speed, swing angle and rate, designed
-  at the sample time h on the zero-order-hold discretization with the one-step delay of a
-  Jacobi co-simulation master (the controller's output reaches the crane one step after the
-  measurement it was computed from: the design state is (x_k, u_k), the new output
-  w = u_{k+1} = -K (x_k, u_k)). It tracks a reference: the zvd mode's shaped move at a
-  fraction ``lqr.reference`` of the limits, as the design model's own response to it (its
-  state, swing included, on the grid of the Jacobi timing), with the reference acceleration
-  as feed-forward: the feedback acts only on what the crane does differently from the
-  design model (two degrees of freedom). A steady-state Kalman filter of the same model
-  estimates the state from the measurements (it also estimates the states the measurements
-  do not determine, e.g. an elastic design's girder modes).
-- ``zvd``: the zero-vibration-derivative shaper of the design model's swing mode (impulses
-  1/4, 1/2, 1/4 at 0, T/2, T for zero damping) applied to a base move at the limits with a
-  gentle final phase: over its last T/2 the base brakes at a deceleration such that the
-  shaped command's last T/2, where the shaper's last impulse acts alone, covers exactly
-  the positioning band ``approach.band`` (``shaped_move``). The cargo then leans
-  least when the drive enters the band; open loop.
-- ``trapezoid``: the plain trapezoid move at the limits, open loop (the reference the other
-  two are judged against).
-
-Every output respects the limits: |a| <= limit.a, and the speed one step ahead (known
-exactly: the drives are prescribed) |v + h a| <= limit.v.
+The axes, modes and tuning defaults are ``crane.control``'s (declared once); the design
+numerics below are the old implementation, kept as an independent reference.
 """
 from __future__ import annotations
 
@@ -43,57 +13,12 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from crane.control import AXES, MODES, Axis, Tuning  # noqa: F401  (the facts; the numerics are this file's)
 from crane.linearization import linearize
 from crane.parameters import Parameters
 
-MODES = {1: "lqr", 2: "zvd", 3: "trapezoid"}
-# variances of the measurement noise the Kalman filter assumes: position (m2), speed (m2/s2),
-# the two angles (rad2), the two rates (rad2/s2); the input noise is 1 (m/s2)2
 MEASUREMENT_NOISE = (1e-6, 1e-6, 1e-6, 1e-6, 1e-2, 1e-2)
 SLOW_MODES = 20.0   # rad/s: the design model keeps the modes below this (see axis_model)
-
-
-@dataclass(frozen=True)
-class Axis:
-    """One drive axis: its input(s), and the measured outputs of the crane it reads."""
-    name: str
-    inputs: tuple          # crane inputs driven together
-    position: str
-    speed: str
-    angles: tuple
-    rates: tuple
-    limit_a: str           # the controller's parameters of this axis's limits
-    limit_v: str
-    target: str
-
-    @property
-    def measured(self) -> tuple:
-        return (self.position, self.speed, *self.angles, *self.rates)
-
-
-AXES = (
-    Axis("girder", ("girder.a",), "girder.y", "girder.speed", ("rope1.thetaY", "rope2.thetaY"),
-         ("rope1.thetaYRate", "rope2.thetaYRate"), "limit.aGirder", "limit.vGirder", "target.y"),
-    Axis("trolley", ("trolley1.a", "trolley2.a"), "trolley1.x", "trolley1.speed",
-         ("rope1.thetaX", "rope2.thetaX"), ("rope1.thetaXRate", "rope2.thetaXRate"),
-         "limit.aTrolley", "limit.vTrolley", "target.x"),
-)
-
-
-@dataclass(frozen=True)
-class Tuning:
-    """LQR weights of the regulated quantities (per measured unit squared) and of the
-    acceleration (r, per (m/s2)^2), the reference move's fraction of the limits, the
-    damping ratio the ZVD shaper assumes, and the positioning band (m) the shaped move's
-    final phase covers (shaped_move)."""
-    q_position: float = 10.0
-    q_speed: float = 0.0
-    q_angle: float = 100.0
-    q_rate: float = 0.0
-    r: float = 1.0
-    reference: float = 1.0
-    zvd_zeta: float = 0.0
-    band: float = 0.01
 
 
 class DesignError(ValueError):
