@@ -298,19 +298,26 @@ static int try_low(call *c, crane_state *w, double t_end, double K[][MAXY + 1], 
 /* The inputs changed at the state's point (or the integrator has no point of its own yet):
  * restart there. A step that had crossed the point was spent in vain: ask for more held
  * points before the next crossing. */
-static int restart(const crane_model *m, crane_state *w, const double *acc, int held)
+int crane_dense_restart(const crane_model *m, crane_state *w)
 {
     dop853_state *d = &w->dp;
-    const int n = m->n, ny = 2 * n;
     const int ahead = d->valid != 0 && d->t > w->t;
     if (ahead) d->gate = fmin(GATE_MAX, 2 * fmax(1, d->gate));
     d->valid = 1;
     d->t = w->t;
-    memcpy(d->y, w->y, (size_t)ny * sizeof(double));
+    memcpy(d->y, w->y, (size_t)(2 * m->n) * sizeof(double));
     d->seg_t0 = w->t;
     memcpy(d->seg_drv0, w->drv, sizeof d->seg_drv0);
     d->dense_h = 0;
     d->held = 0;
+    return ahead;
+}
+
+static int restart(const crane_model *m, crane_state *w, const double *acc, int held)
+{
+    dop853_state *d = &w->dp;
+    const int n = m->n, ny = 2 * n;
+    const int ahead = crane_dense_restart(m, w);
     d->f_valid = held;
     if (held) {
         memcpy(d->f, w->f_end, (size_t)ny * sizeof(double));

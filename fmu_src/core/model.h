@@ -167,6 +167,9 @@ int crane_symmetric_eigen(double *A, int n, double *V, double *w);
 
 /* dop853.c */
 int crane_dop853_advance(const crane_model *m, crane_state *s, double t_end, const double *acc);
+/* the continuation point (s->dp) restarted at the state s after a restart at a communication
+ * point, shared by both integrators; nonzero if the point had run ahead of s (dop853.c) */
+int crane_dense_restart(const crane_model *m, crane_state *s);
 
 /* stiff.c */
 int crane_radau5_advance(const crane_model *m, crane_state *s, double t_end, const double *acc);

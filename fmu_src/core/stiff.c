@@ -63,17 +63,8 @@ static int crane_code(int status)
  * yet): restart there, as dop853.c does; a step that had crossed the point was lost. */
 static int restart(call *c, crane_state *s, int held)
 {
-    dop853_state *d = &s->dp;
-    const int ny = 2 * c->m->n;
-    const int ahead = d->valid != 0 && d->t > s->t;
-    if (ahead) d->gate = fmin(1024, 2 * fmax(1, d->gate));
-    d->valid = 1;
-    d->t = s->t;
-    memcpy(d->y, s->y, (size_t)ny * sizeof(double));
-    d->seg_t0 = s->t;
-    memcpy(d->seg_drv0, s->drv, sizeof d->seg_drv0);
-    d->dense_h = 0;
-    d->held = 0;
+    const dop853_state *d = &s->dp;
+    const int ahead = crane_dense_restart(c->m, s);
     if (!held) radau5_inputs_changed(&s->r5);
     if (!ahead) return CRANE_OK;
     /* an interpolated point: its f is not the integrator's, its polynomial not this one's;
