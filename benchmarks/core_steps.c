@@ -92,7 +92,7 @@ int main(int argc, char **argv)
     if (dump) fclose(dump);
     clock_gettime(CLOCK_MONOTONIC, &b);
     const double wall = (b.tv_sec - a.tv_sec) + 1e-9 * (b.tv_nsec - a.tv_nsec);
-    double st[7], info[3];
+    double st[7], info[5];
     crane_stats(s, st);
     crane_solver_info(m, info);
     printf("dt=%g t_end=%g inputs=%s method=%.0f steps=%ld wall=%.6f realtime=%.1f nfev=%.0f "

@@ -92,8 +92,9 @@ void crane_make_state(const crane_model *m, double t, const double *q, const dou
 /* the static equilibrium with every coordinate free (no angle held), drives at rest at
  * their initial positions: q (n) and the constraint multiplier; for the linearization */
 int crane_free_equilibrium(const crane_model *m, double *q, double *lambda, crane_message *msg);
-/* the integration method (1 explicit, 2 stiff), the highest eigenfrequency (rad/s) at the
- * undeformed state, and the coordinate its mode moves most (-1: unknown) */
+/* 5 numbers: the integration method (1 explicit, 2 stiff), the highest eigenfrequency
+ * (rad/s) at the undeformed state, the coordinate its mode moves most (-1: unknown), and the
+ * modes modes.dampAbove damps: how many, the lowest one's frequency (Hz; NaN: none) */
 void crane_solver_info(const crane_model *m, double *info);
 /* the integrator's counters since initialization, 7 numbers: evaluations of q'', accepted
  * steps, rejected steps, the next step size (s), and the stiff method's Jacobians, LU

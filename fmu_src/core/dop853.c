@@ -38,27 +38,6 @@ static const rk_pair PAIRS[2] = {{3, 3, BS3_C, BS3_A, BS3_B, BS3_E}, {6, 5, DP5_
 #define PI_ALPHA (1.0 / 8 - 0.2 * PI_BETA)   /* DOP853.f: expo1 */
 #define GATE_MAX 1024.0   /* most held points asked for before a step may cross a point */
 
-/* x^y for x > 0 (finite) from IEEE basic operations only (frexp and ldexp are exact), so
- * that the step sizes, and with them the results, are the same bits under every C library:
- * pow is not correctly rounded everywhere (the Windows C runtime's differs from glibc's in
- * the last place, which changed a run by 5e-10). ln by the atanh series on [0.71, 1.41),
- * exp by Taylor on |r| <= ln(2)/2; both to round-off. */
-double crane_det_pow(double x, double y)
-{
-    static const double LN2 = 0.6931471805599453;
-    int e;
-    double m = frexp(x, &e);
-    if (m < 0.7071067811865476) { m *= 2; e--; }
-    const double s = (m - 1) / (m + 1), s2 = s * s;
-    double sum = 0, term = s;
-    for (int k = 1; k <= 31; k += 2) { sum += term / k; term *= s2; }
-    const double t = y * (2 * sum + e * LN2);
-    const double k = floor(t / LN2 + 0.5), r = t - k * LN2;
-    double ex = 1, p = 1;
-    for (int i = 1; i <= 20; i++) { p *= r / i; ex += p; }
-    return ldexp(ex, (int)k);
-}
-
 /* The right-hand side of one input segment: the drives start at drv0 at time t0 and
  * accelerate at acc. f has ny + 1 entries: q', q'' and the multiplier. */
 typedef struct {

@@ -114,6 +114,12 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
         f[i] -= m->Ka[i] * q[i] + m->Da[i] * qd[i];
         f[N + i] -= m->Kb[i] * q[N + i] + m->Db[i] * qd[N + i] + m->mu * m->ints[i] * acc[0];
     }
+    if (m->n_damped)                        /* modes.dampAbove (stiff.c) */
+        for (int i = 0; i < n; i++) {
+            double s = 0;
+            for (int j = 0; j < n; j++) s += m->dmode[i * n + j] * qd[j];
+            f[i] -= s;
+        }
     for (int r = 0; r < 2; r++) {
         const crane_rope *rp = &m->rope[r];
         const crane_col *col = k->col[r];

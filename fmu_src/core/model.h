@@ -28,6 +28,7 @@
 #define MAXY (2 * MAXN)
 #define RADAU5_NMAX MAXY
 #include "radau5.h"
+#include "detmath.h"
 
 typedef struct {
     double l;                    /* loaded rope length (m) */
@@ -63,6 +64,11 @@ struct crane_model {
      * omega) of the crane at its undeformed state, so each mode's velocity error counts
      * as a displacement error of the size it causes. n x n, row-major. */
     double vweight[MAXN * MAXN];
+    /* modes.dampAbove: the damping added to the modes above it (n x n, row-major; stiff.c),
+     * how many modes that is and the lowest one's frequency (Hz; NaN: none) */
+    double dmode[MAXN * MAXN];
+    int n_damped;
+    double damped_from;
 };
 
 enum { CRANE_EXPLICIT = 1, CRANE_STIFF = 2 };   /* solver.method (0: chosen by the core) */
@@ -156,8 +162,6 @@ int crane_project(const crane_model *m, const double *pos, const double *vel,
 /* drives.c (crane_drives_at, crane_drive_range in crane.h) */
 int crane_same_acc(const double *a, const double *b);
 int crane_held_acc(const double *a, const double *b);
-/* dop853.c: x^y (x > 0 finite) from IEEE basic operations only */
-double crane_det_pow(double x, double y);
 
 /* linalg.c */
 int crane_cholesky(double *A, int n, double *dinv);

@@ -7,7 +7,15 @@
 #include <math.h>
 #include <string.h>
 
+#include "detmath.h"
 #include "radau5.h"
+
+/* x^y by crane_det_pow where it is defined (x > 0, finite), else the C library's (exact
+ * there: 0 or infinity) */
+static double det_pow(double x, double y)
+{
+    return x > 0 && isfinite(x) ? crane_det_pow(x, y) : pow(x, y);
+}
 
 #define NIT 7          /* most Newton iterations per step */
 #define SAFE 0.9
@@ -313,7 +321,7 @@ static int newton(const radau5_problem *p, radau5_state *s, const iteration *it,
     double dynold = 0, thqold = 0;
     for (int i = 0; i < n; i++)
         for (int k = 0; k < 3; k++) W[k][i] = RTI[k][0] * Z[0][i] + RTI[k][1] * Z[1][i] + RTI[k][2] * Z[2][i];
-    s->faccon = pow(fmax(s->faccon, UROUND), 0.8);
+    s->faccon = det_pow(fmax(s->faccon, UROUND), 0.8);
     *theta = thet;
     *hfac = 0.5;
     for (int newt = 0; newt < NIT; ) {
@@ -346,10 +354,10 @@ static int newton(const radau5_problem *p, radau5_state *s, const iteration *it,
             thqold = thq;
             if (!(*theta < 0.99)) return 0;
             s->faccon = *theta / (1 - *theta);
-            const double dyth = s->faccon * dyno * pow(*theta, NIT - 1 - newt) / fnewt;
+            const double dyth = s->faccon * dyno * det_pow(*theta, NIT - 1 - newt) / fnewt;
             if (dyth >= 1) {   /* will not converge in time: retry with a smaller step */
                 const double qnewt = fmax(1e-4, fmin(20, dyth));
-                *hfac = 0.8 * pow(qnewt, -1.0 / (4 + NIT - 1 - newt));
+                *hfac = 0.8 * det_pow(qnewt, -1.0 / (4 + NIT - 1 - newt));
                 return 0;
             }
         }
@@ -488,7 +496,7 @@ int radau5_integrate(const radau5_problem *p, radau5_state *s, double *t_io, dou
         }
         const double err = error_norm(p, s, &it, t, y, hs, Z, scal, first || reject);
         const double fac = fmin(SAFE, SAFE * (1 + 2 * NIT) / (nit + 2 * NIT));
-        double quot = fmax(FAC_GROW, fmin(FAC_SHRINK, pow(err, 0.25) / fac));
+        double quot = fmax(FAC_GROW, fmin(FAC_SHRINK, det_pow(err, 0.25) / fac));
         double hnew = hs / quot;
         if (!(err < 1)) {
             s->nreject++;
@@ -503,7 +511,7 @@ int radau5_integrate(const radau5_problem *p, radau5_state *s, double *t_io, dou
         }
         /* accepted */
         if (s->naccept >= 1) {   /* Gustafsson's predictive controller */
-            double facgus = (s->h_acc / hs) * pow(err * err / s->err_acc, 0.25) / SAFE;
+            double facgus = (s->h_acc / hs) * det_pow(err * err / s->err_acc, 0.25) / SAFE;
             facgus = fmax(FAC_GROW, fmin(FAC_SHRINK, facgus));
             quot = fmax(quot, facgus);
             hnew = hs / quot;

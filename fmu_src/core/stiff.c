@@ -259,18 +259,20 @@ static int stiffness_and_mass(const crane_model *m, const double *q, double *K, 
     return crane_all_finite(K, n * n) && crane_all_finite(Mm, n * n) ? CRANE_OK : CRANE_NONFINITE;
 }
 
-/* W = Phi diag(1 / max(1, omega_k)) Phi^T M (model.h) from K Phi = M Phi Omega^2 at q
- * (without the lug-distance constraint: the weight needs the modes' shapes and
- * frequencies, not their last digit). With M = L L^T and C = L^-1 K L^-T = V Omega^2 V^T:
- * Phi = L^-T V and Phi^T M = V^T L^T. */
-static int velocity_weight(const crane_model *m, const double *q, double *W)
+/* The crane's modes at q, without the lug-distance constraint (its weight and its damping of
+ * fast modes need the modes' shapes and frequencies, not their last digit): K Phi = M Phi
+ * Omega^2. With M = L L^T and C = L^-1 K L^-T = V Omega^2 V^T: Phi = L^-T V, Phi^T M = V^T L^T.
+ * L: the factor (lower triangle, diagonal included, zeros above), dinv its diagonal's
+ * reciprocals, V the eigenvectors of C (columns), w2 = Omega^2. */
+static int undeformed_modes(const crane_model *m, const double *q, double *L, double *dinv,
+                            double *V, double *w2)
 {
     const int n = m->n;
-    double K[MAXN * MAXN], L[MAXN * MAXN], V[MAXN * MAXN], dinv[MAXN], w2[MAXN];
+    double K[MAXN * MAXN];
     int status = stiffness_and_mass(m, q, K, L);
     if (status) return status;
     if (crane_cholesky(L, n, dinv)) return CRANE_SINGULAR_MASS;
-    for (int i = 0; i < n; i++) {             /* L: the factor, diagonal included */
+    for (int i = 0; i < n; i++) {
         L[i * n + i] = 1 / dinv[i];
         for (int j = i + 1; j < n; j++) L[i * n + j] = 0;
     }
@@ -284,9 +286,15 @@ static int velocity_weight(const crane_model *m, const double *q, double *W)
         for (int i = 0; i < n; i++)
             for (int j = i + 1; j < n; j++) { double t = K[i * n + j]; K[i * n + j] = K[j * n + i]; K[j * n + i] = t; }
     }
-    if (crane_symmetric_eigen(K, n, V, w2)) return CRANE_SINGULAR_CONSTRAINT;
-    double *Phi = W, *B = K;                   /* K is free now; W is written last */
-    double PhiB[MAXN * MAXN];
+    return crane_symmetric_eigen(K, n, V, w2) ? CRANE_SINGULAR_CONSTRAINT : CRANE_OK;
+}
+
+/* W = Phi diag(1 / max(1, omega_k)) Phi^T M (model.h) from the modes */
+static int velocity_weight(const crane_model *m, const double *L, const double *dinv,
+                           const double *V, const double *w2, double *W)
+{
+    const int n = m->n;
+    double Phi[MAXN * MAXN], B[MAXN * MAXN];
     for (int j = 0; j < n; j++)                /* Phi = L^-T V, column by column */
         for (int i = n - 1; i >= 0; i--) {
             double s = V[i * n + j];
@@ -305,37 +313,75 @@ static int velocity_weight(const crane_model *m, const double *q, double *W)
         for (int j = 0; j < n; j++) {
             double s = 0;
             for (int k = 0; k < n; k++) s += Phi[i * n + k] * B[k * n + j];
-            PhiB[i * n + j] = s;
+            W[i * n + j] = s;
         }
-    memcpy(W, PhiB, sizeof PhiB);
     return crane_all_finite(W, n * n) ? CRANE_OK : CRANE_NONFINITE;
 }
 
-/* solver.method: as given, or (0) the stiff method when the explicit method's stability
- * limit at the highest mode, h <= DOP853_STABILITY / omega_max, would force steps shorter
- * than EXPLICIT_STEP_FLOOR: DOP853 then costs ~12.5 evaluations per step, 5 |lambda|max per
- * second, more than RADAU5 needs on these cranes (800-2,600 per second, measured; README,
- * "Stiff cranes", for why the bound sits above the paper's cranes rather than at the
- * crossover). */
-#define DOP853_STABILITY 2.5      /* |h lambda| where DOP853's step settles on the cranes */
-#define EXPLICIT_STEP_FLOOR 2.5e-3  /* s: the stiff method above |lambda|max = 1000 1/s */
+/* modes.dampAbove (README, "Options that change the model"): a damping ratio of 1 added to every mode above the
+ * frequency, D = M Phi_f diag(2 omega_k) Phi_f^T M = (L V_f) diag(2 omega_k) (L V_f)^T over
+ * the fast modes f, so that they follow their static deflection instead of ringing; the
+ * other modes keep their own damping (D Phi_k = 0 for them at the undeformed state). */
+static void mode_damping(crane_model *m, const double *L, const double *V, const double *w2)
+{
+    const int n = m->n;
+    const double omega_c = 2 * CRANE_PI * m->par[CRANE_PAR_MODES_DAMPABOVE];
+    double LV[MAXN * MAXN], c[MAXN];
+    m->n_damped = 0;
+    m->damped_from = NAN;
+    memset(m->dmode, 0, sizeof m->dmode);
+    if (!(omega_c > 0)) return;
+    for (int k = 0; k < n; k++) {
+        const double omega = sqrt(fmax(0, w2[k]));
+        c[k] = omega > omega_c ? 2 * omega : 0;
+        if (c[k] == 0) continue;
+        m->n_damped++;
+        m->damped_from = fmin(isnan(m->damped_from) ? INFINITY : m->damped_from, omega / (2 * CRANE_PI));
+    }
+    for (int i = 0; i < n; i++)
+        for (int k = 0; k < n; k++) {
+            double s = 0;
+            for (int p = 0; p <= i; p++) s += L[i * n + p] * V[p * n + k];
+            LV[i * n + k] = s;
+        }
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            double s = 0;
+            for (int k = 0; k < n; k++) s += LV[i * n + k] * c[k] * LV[j * n + k];
+            m->dmode[i * n + j] = s;
+        }
+}
+
+/* solver.method: as given, or (0) the stiff method above |lambda|max = STIFF_ABOVE. DOP853's
+ * step on these cranes settles at |h lambda| of 1-2.5, so it costs 5-12 |lambda|max
+ * evaluations per second, RADAU5 800-2,600 at about 1.5 times the cost each (its LU
+ * decompositions); measured over 60 s of seven cranes (README, "Stiff cranes") the stiff
+ * method is the faster from about 200 1/s on. The bound sits at 300 1/s so that the paper's six
+ * cases (|lambda|max <= 266 1/s) keep the explicit method and their results. */
+#define DOP853_STABILITY 2.5      /* |h lambda| where DOP853's step settles, at best */
+#define STIFF_ABOVE 300.0         /* 1/s */
 void crane_choose_method(crane_model *m)
 {
     const int n = m->n;
-    double q[MAXN], A[MAXN * MAXY];
+    double q[MAXN], A[MAXN * MAXY], L[MAXN * MAXN], dinv[MAXN], V[MAXN * MAXN], w2[MAXN];
     m->omega_max = NAN;
     m->top_coordinate = -1;
-    const int known = crane_undeformed(m, q, NULL) == CRANE_OK && acceleration_jacobian(m, q, A) == CRANE_OK;
+    m->n_damped = 0;
+    m->damped_from = NAN;
+    const int undeformed = crane_undeformed(m, q, NULL) == CRANE_OK;
+    const int modes = undeformed && undeformed_modes(m, q, L, dinv, V, w2) == CRANE_OK;
+    if (modes) mode_damping(m, L, V, w2);
+    const int known = undeformed && acceleration_jacobian(m, q, A) == CRANE_OK;
     if (known) m->omega_max = spectral_radius(m, A, &m->top_coordinate);
     const int asked = (int)m->par[CRANE_PAR_SOLVER_METHOD];
     if (asked == CRANE_EXPLICIT || asked == CRANE_STIFF)
         m->method = asked;
     else
-        m->method = m->omega_max * EXPLICIT_STEP_FLOOR > DOP853_STABILITY ? CRANE_STIFF : CRANE_EXPLICIT;
+        m->method = m->omega_max > STIFF_ABOVE ? CRANE_STIFF : CRANE_EXPLICIT;
     /* the stiff method's weight: from the modes, else each coordinate's own frequency */
     memset(m->vweight, 0, sizeof m->vweight);
     for (int i = 0; i < n; i++) m->vweight[i * n + i] = 1;
-    if (m->method == CRANE_STIFF && known && velocity_weight(m, q, m->vweight) != CRANE_OK) {
+    if (m->method == CRANE_STIFF && known && !(modes && velocity_weight(m, L, dinv, V, w2, m->vweight) == CRANE_OK)) {
         memset(m->vweight, 0, sizeof m->vweight);
         for (int i = 0; i < n; i++) m->vweight[i * n + i] = 1 / fmax(1, sqrt(fabs(A[i * 2 * n + i])));
     }
@@ -396,4 +442,6 @@ void crane_solver_info(const crane_model *m, double *info)
     info[0] = m->method;
     info[1] = m->omega_max;
     info[2] = m->top_coordinate;
+    info[3] = m->n_damped;
+    info[4] = m->damped_from;
 }

@@ -94,11 +94,13 @@ class Equations:
     def solver(self) -> dict:
         """The integration method, "explicit" (DOP853) or "stiff" (RADAU5), as solver.method
         asks or the core chose; the highest eigenfrequency omega_max (rad/s) of the crane at
-        its undeformed state, and the coordinate index top (-1: unknown) its mode moves most."""
-        info = np.zeros(3)
+        its undeformed state, the coordinate index top (-1: unknown) its mode moves most, and
+        the modes ``modes.dampAbove`` damps: how many (damped) and the lowest one's frequency
+        damped_from (Hz; NaN: none)."""
+        info = np.zeros(5)
         native.lib.crane_solver_info(self.struct, _ptr(info))
         return {"method": {1: "explicit", 2: "stiff"}[int(info[0])], "omega_max": info[1],
-                "top": int(info[2])}
+                "top": int(info[2]), "damped": int(info[3]), "damped_from": info[4]}
 
     def outputs(self, q, qd, drives, acc=(0.0, 0.0, 0.0)) -> dict:
         """The outputs at any state: drives = (Y, Y', X1, X1', X2, X2'), SI units."""

@@ -82,8 +82,9 @@ PARAMETERS: tuple[Variable, ...] = (
     _parameter(24, 'init.thetaX2', 'theta_x2', 'rad', 'Initial in-plane swing angle of rope 2 (adjusted to satisfy the lug-distance constraint)', start=0.0, min=-1.5, max=1.5),
     _parameter(25, 'init.thetaY2', 'theta_y2', 'rad', 'Initial out-of-plane swing angle of rope 2', start=0.0, min=-1.5, max=1.5),
     _parameter(26, 'init.equilibrium', 'equilibrium', '', 'Start from static equilibrium (true) or with all elastic coordinates zero (false)', kind='Boolean', start=True),
-    _parameter(62, 'solver.method', 'solver_method', '', "Integration method: 0 automatic (the stiff method when the crane's highest eigenvalue would hold the explicit step below 2.5 ms), 1 explicit Dormand-Prince 8(5,3), 2 stiff Radau IIA (RADAU5)", kind='Integer', start=0, min=0, max=2),
+    _parameter(62, 'solver.method', 'solver_method', '', "Integration method: 0 automatic (the stiff method when the crane's highest eigenvalue |lambda|max exceeds 300 1/s), 1 explicit Dormand-Prince 8(5,3), 2 stiff Radau IIA (RADAU5)", kind='Integer', start=0, min=0, max=2),
     _parameter(63, 'solver.maxSteps', 'max_steps', '', 'Most internal integration steps in one communication step; a step that needs more fails with a message naming the mode that limits it', kind='Integer', start=10000, min=1, max=1000000000),
+    _parameter(64, 'modes.dampAbove', 'damp_above', 'Hz', "A change to the model, off by default (0): every mode of the crane above this frequency (its modes at the undeformed state) gets a damping ratio of 1 more, so that it follows its static deflection instead of ringing; makes undamped stiff cranes fast (README, 'Options that change the model')", start=0.0, min=0.0, max=1000000.0),
 )
 
 INPUTS: tuple[Variable, ...] = (

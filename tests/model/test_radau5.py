@@ -26,7 +26,7 @@ D = ctypes.POINTER(ctypes.c_double)
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
     out = tmp_path_factory.mktemp("radau5") / "problems.so"
-    toolchain.compile_shared(native_build.host_target(), [HARNESS, HERE / "radau5.c"], [HERE], out,
+    toolchain.compile_shared(native_build.host_target(), [HARNESS, HERE / "radau5.c", HERE / "detmath.c"], [HERE], out,
                              native_build.CFLAGS_PORTABLE)
     lib = ctypes.CDLL(str(out))
     lib.setup.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_double, ctypes.c_double,

@@ -20,8 +20,10 @@ import pytest
 
 from crane import CraneModel, Equations, Parameters, SolverError, simulate
 from crane.profiles import Trapezoid, step_accelerations
+from crane_scenarios.common.scenario import load_all
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_stiff import CRANES  # noqa: E402  (the benchmark's cranes)
 
 DT = 0.01
@@ -36,14 +38,26 @@ def method(p):
 
 @pytest.mark.parametrize("name, expected", [
     ("paper baseline, equilibrium start", "explicit"),
-    ("paper stiff validation crane", "explicit"),
-    ("industrial crane", "explicit"),
+    ("paper stiff validation crane", "stiff"),
+    ("industrial crane", "stiff"),
     ("industrial crane, N = 7, M = 3", "stiff"),
     ("lab crane, steel rope", "stiff"),
     ("lab crane, steel rope, M = 3", "stiff"),
 ])
 def test_automatic_choice(name, expected):
     assert method(CRANES[name][0]) == expected
+
+
+def test_the_paper_cases_keep_the_explicit_method():
+    """The bound of the automatic choice (300 1/s) sits above the paper's six cases (their
+    stiffest crane: 266 1/s), which keep the explicit method and their results; its
+    validation cranes (850 1/s) get the stiff method."""
+    scenarios = load_all(sorted((ROOT / "scenarios").glob("case*.toml")))
+    runs = [r for s in scenarios for r in s.runs]
+    assert len(runs) == 24
+    assert {method(r.parameters()) for r in runs} == {"explicit"}
+    validation = load_all([ROOT / "scenarios" / "validation.toml"])[0].runs
+    assert {method(r.parameters()) for r in validation} == {"stiff"}
 
 
 def test_method_parameter_overrides_the_choice():
