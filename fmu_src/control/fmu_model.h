@@ -54,8 +54,9 @@ static inline int model_check_state(const model_t *m, const model_state_t *s, cr
 {
     return ctl_check_state(m, s, msg);
 }
-static inline void model_summary(const double *par, char *text, size_t size)
+static inline void model_summary(const model_t *m, const double *par, char *text, size_t size)
 {
+    (void)m;
     static const char *const modes[] = {"", "lqr", "zvd", "trapezoid"};
     const int mode = (int)par[CTL_PAR_MODE];
     snprintf(text, size, "mode = %s, sampleTime = %g s", mode >= 1 && mode <= 3 ? modes[mode] : "?",

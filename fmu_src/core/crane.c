@@ -201,6 +201,8 @@ int crane_equations(const crane_model *m, const double *pos, const double *vel,
     double Phid, rc;
     crane_kinematics(m, pos, vel, acc, q, qd, &k);
     crane_assemble(m, &k, acc, q, qd, Mm, f);
+    for (int i = 0; i < m->n; i++)             /* crane_assemble fills the lower triangle */
+        for (int j = i + 1; j < m->n; j++) Mm[i * m->n + j] = Mm[j * m->n + i];
     crane_constraint(m, &k, Phiq, Phi, &Phid, &rc);
     return CRANE_OK;
 }

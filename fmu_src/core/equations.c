@@ -99,7 +99,9 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
 
 /* ------------------------------------------------------ mass, forces, constraint */
 
-/* M (n x n, row-major) and the generalized force f = Q_gravity - bias - dU/dq - damping.
+/* M (n x n, row-major: its lower triangle, which is all the Cholesky factor reads; the upper
+ * stays zero, crane_equations mirrors it) and the generalized force f = Q_gravity - bias -
+ * dU/dq - damping.
  * Rope r contributes sum over its columns c, c' of (kappa_c W kappa_c') (u_c . u_c'):
  * W the Gram of the basis, mass-weighted, with the trolley in W[0][0]. */
 void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
@@ -191,14 +193,19 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
         f[c] -= cs * (Js[0][c] * gs[0] + Js[1][c] * gs[1] + Js[2][c] * gs[2])
                 + cd * (Jd[0][c] * gd[0] + Jd[1][c] * gd[1] + Jd[2][c] * gd[2])
                 - 0.5 * m->mp * m->g * Js[2][c];
-        for (int b = a; b < nnz; b++) {
-            const int c2 = nz[b];
-            Mm[c2 * n + c] += cs * (Js[0][c] * Js[0][c2] + Js[1][c] * Js[1][c2] + Js[2][c] * Js[2][c2])
-                              + cd * (Jd[0][c] * Jd[0][c2] + Jd[1][c] * Jd[1][c2] + Jd[2][c] * Jd[2][c2]);
+    }
+    /* row by row, so that each row's entries are contiguous */
+    for (int b = 0; b < nnz; b++) {
+        const int c2 = nz[b];
+        double *row = Mm + c2 * n;
+        const double s0 = Js[0][c2], s1 = Js[1][c2], s2 = Js[2][c2];
+        const double d0 = Jd[0][c2], d1 = Jd[1][c2], d2 = Jd[2][c2];
+        for (int a = 0; a <= b; a++) {
+            const int c = nz[a];
+            row[c] += cs * (Js[0][c] * s0 + Js[1][c] * s1 + Js[2][c] * s2)
+                      + cd * (Jd[0][c] * d0 + Jd[1][c] * d1 + Jd[2][c] * d2);
         }
     }
-    for (int i = 0; i < n; i++)
-        for (int j = i + 1; j < n; j++) Mm[i * n + j] = Mm[j * n + i];
 }
 
 /* constraint Phi = |p2 - p1|^2 - d^2: gradient, time derivative and the right-hand side

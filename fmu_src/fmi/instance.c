@@ -205,8 +205,8 @@ static inst_status ensure_model(instance *inst, const char *fn)
     inst->model_t0 = inst->t0;
     inst->model_tolerance = inst->tolerance;
     inst->ready = 1;
-    char summary[128];
-    model_summary(inst->par, summary, sizeof summary);
+    char summary[256];
+    model_summary(inst->model, inst->par, summary, sizeof summary);
     instance_log(inst, INST_OK, "%s: model prepared (%s), initial state at t = %g s", fn, summary,
                  inst->t0);
     return status;

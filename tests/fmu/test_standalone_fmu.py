@@ -386,6 +386,20 @@ def test_range_warning_is_fmi2_warning(md, unzipped):
     slave.freeInstance()
 
 
+def test_the_log_says_which_integrator_and_which_option_changes_the_model(md, unzipped):
+    """At initialization the log names the method the crane got and, when modes.dampAbove is
+    on, how many modes it damps from which frequency up (README, "Options that change the
+    model")."""
+    for values, words in (({}, "girder.modes = 3, rope.modes = 1, explicit method)"),
+                          ({"girder.EIw": 4e9, "modes.dampAbove": 2.0},
+                           "stiff method, modes.dampAbove = 2 Hz damps ")):
+        LOG.clear()
+        slave = instance(md, unzipped, values)
+        assert words in logged(0), logged(0)
+        slave.terminate()
+        slave.freeInstance()
+
+
 def test_initial_unknowns_in_initialization_mode_and_reset(md, unzipped):
     """The outputs are readable in initialization mode, for the parameters set so far; after
     fmi2Reset the instance starts over from the start values."""

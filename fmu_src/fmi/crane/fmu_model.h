@@ -50,11 +50,18 @@ static inline int model_check_state(const model_t *m, const model_state_t *s, cr
 {
     return crane_check_state(m, s, msg);
 }
-/* what the log says of a prepared model */
-static inline void model_summary(const double *par, char *text, size_t size)
+/* what the log says of a prepared model: its size, its integrator, and the option that
+ * changes it (README, "Options that change the model") when it is on */
+static inline void model_summary(const model_t *m, const double *par, char *text, size_t size)
 {
-    snprintf(text, size, "girder.modes = %g, rope.modes = %g", par[CRANE_PAR_GIRDER_MODES],
-             par[CRANE_PAR_ROPE_MODES]);
+    double info[5];
+    crane_solver_info(m, info);
+    const int n = snprintf(text, size, "girder.modes = %g, rope.modes = %g, %s method",
+                           par[CRANE_PAR_GIRDER_MODES], par[CRANE_PAR_ROPE_MODES],
+                           info[0] == 2 ? "stiff" : "explicit");
+    if (info[3] > 0 && n > 0 && (size_t)n < size)
+        snprintf(text + n, size - (size_t)n, ", modes.dampAbove = %g Hz damps %g modes, from "
+                 "%.3g Hz up", par[CRANE_PAR_MODES_DAMPABOVE], info[3], info[4]);
 }
 
 #endif
