@@ -15,12 +15,13 @@ Per row: the host's own clock around its step loop (fmi2SetReal of the 3 inputs,
 fmi2DoStep, fmi2GetReal of every output), best of N; the real-time factor; the ratio to
 the 10-ms row. With --compare, the same rows for another build of the FMU (e.g. one built
 from an older commit) in the same run, taking turns with this build in every repetition, and
-the speed-up against it. The numbers are
-printed and written, with machine, date and load, to --results (default
-benchmarks/results/bench_cost.txt). Asserts nothing.
+the speed-up against it. The numbers are printed, appended as text to --results (default
+benchmarks/results/bench_cost.txt) and written as benchmarks/results/bench_cost.json (the
+documentation's performance page renders it), with machine, date and load. Asserts nothing.
 """
 from __future__ import annotations
 
+from record import Recorder  # first: it notes the load before the benchmark
 import argparse
 import datetime
 import math
@@ -121,11 +122,30 @@ def main(argv=None) -> int:
             lines.append(f"  speed-up, {label}: {old / new:.2f}")
     text = "\n".join(lines)
     print(text)
+    record(runs, args)
     args.results.parent.mkdir(parents=True, exist_ok=True)
     with args.results.open("a") as f:
         f.write(text + "\n\n")
     print(f"(appended to {args.results})")
     return 0
+
+
+def record(runs: dict, args) -> None:
+    rec = Recorder("bench_cost", "What a communication step costs: the standalone FMU (FMI 2.0) "
+                   "in a C host, 60 s of the baseline crane")
+    rows = []
+    for name, times in runs.items():
+        for (label, dt, _), t in zip(ROWS, times):
+            rows.append([name, label, round(t, 3), round(T_END / t), round(1e6 * t * dt / T_END, 2),
+                         round(t / times[0], 2)])
+    notes = f"Best of {args.repeat}; the host's clock around its step loop (set inputs, step, get outputs)."
+    if args.compare:
+        speedups = ", ".join(f"{label}: {old / new:.2f}" for (label, _, _), new, old
+                             in zip(ROWS, runs["this build"], runs["compared"]))
+        notes += f" Speed-up against the compared build ({args.compare.name}): {speedups}."
+    rec.table("60 s of the baseline crane under its girder travel", ["build", "run", "wall (s)",
+              "x real time", "us per step", "x the 10-ms row"], rows, notes)
+    rec.write()
 
 
 if __name__ == "__main__":

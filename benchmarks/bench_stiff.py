@@ -24,7 +24,7 @@ Then modes.dampAbove on the undamped 7-mode industrial crane against the full mo
 industrial crane at every N <= 7, M <= 3 without and with it (without --only).
 
 --dt sets the communication step (default 10 ms; the drives keep their 10-ms corners); each
-run is repeated --repeat times and the fastest counts. The tables are printed and appended,
+run is repeated --repeat times, the runs of one row taking turns, and the fastest counts. The tables are printed and appended,
 with machine, date and load, to --results (default benchmarks/results/bench_stiff.txt).
 """
 from record import Recorder  # first: it notes the load before the benchmark
@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crane import OUTPUT_NAMES, CraneModel, Parameters
+from crane import OUTPUT_NAMES, CraneModel, Equations, Parameters
 from crane.profiles import AdamsSteps, Trapezoid, step_accelerations
 
 T_END, DT = 60.0, 0.01
@@ -69,18 +69,26 @@ OPTIONS = {f"industrial, N = 7, M = 3, dampAbove {f:g} Hz": ("industrial crane, 
            for f in (10.0, 5.0)}
 
 
-def run(params, drive, budget, dt=DT, record=False, repeat=1):
-    """(simulated seconds, wall seconds, model) of a 60-s run at communication step dt,
-    stopped after budget s, the best of repeat runs (one if it was stopped); with record,
-    also the outputs at every step (rows)."""
-    best = None
+def turns(configs: dict, drive, budget, dt=DT, repeat=1, record=False) -> dict:
+    """{name: (simulated seconds, wall seconds, model, outputs every step)}: the fastest of
+    repeat 60-s runs of each of configs (name: Parameters) at communication step dt, the
+    configs taking turns in every repetition so that a change of the machine's speed reaches
+    them alike (it changes by 30 % within seconds here). A run is stopped after budget s of
+    wall time, and then not repeated; outputs are recorded only with record."""
+    best = {}
     for _ in range(repeat):
-        result = _run_once(params, drive, budget, dt, record)
-        if best is None or result[1] < best[1]:
-            best = result
-        if result[0] < T_END - 1e-9:
-            break
-    return best if record else best[:3]
+        for name, params in configs.items():
+            if name in best and best[name][0] < T_END - 1e-9:
+                continue
+            result = _run_once(params, drive, budget, dt, record)
+            if name not in best or result[1] < best[name][1]:
+                best[name] = result
+    return best
+
+
+def run(params, drive, budget, dt=DT, repeat=1):
+    """(simulated seconds, wall seconds, model) of the fastest of repeat runs of one crane."""
+    return turns({"": params}, drive, budget, dt, repeat)[""][:3]
 
 
 def _run_once(params, drive, budget, dt, record):
@@ -121,9 +129,9 @@ def option_rows(args):
     lines, rows = [], []
     for name, (crane, f) in OPTIONS.items():
         p, drive = CRANES[crane]
-        t_full, wall_full, _, full = run(p, drive, 1e9, args.dt, record=True, repeat=args.repeat)
-        t_opt, wall_opt, model, got = run(p.replace(damp_above=f), drive, 1e9, args.dt,
-                                          record=True, repeat=args.repeat)
+        best = turns({"full": p, "option": p.replace(damp_above=f)}, drive, 1e9, args.dt,
+                     args.repeat, record=True)
+        (t_full, wall_full, _, full), (t_opt, wall_opt, model, got) = best["full"], best["option"]
         ix = [OUTPUT_NAMES.index(k) for k in SWINGS]
         swing = np.abs(got[:, ix] - full[:, ix]).max()
         ix = [OUTPUT_NAMES.index(k) for k in DEFLECTIONS]
@@ -160,18 +168,16 @@ def main():
     for name, (p, drive) in CRANES.items():
         if args.only and args.only not in name:
             continue
-        t_exp, wall_exp, _ = run(p.replace(solver_method=1, max_steps=10**9), drive, args.budget,
-                                 args.dt, repeat=args.repeat)
-        t_auto, wall_auto, model = run(p.replace(solver_method=0), drive, args.budget, args.dt,
-                                       repeat=args.repeat)
-        solver = model.equations.solver()
+        solver = Equations(p).solver()
         method, omega = solver["method"], solver["omega_max"]
-        rt_exp, rt_auto = t_exp / wall_exp, t_auto / wall_auto
-        stiff = "(auto)"
+        configs = {"explicit": p.replace(solver_method=1, max_steps=10**9),
+                   "auto": p.replace(solver_method=0)}
         if method == "explicit":
-            t_stiff, wall_stiff, _ = run(p.replace(solver_method=2), drive, args.budget, args.dt,
-                                         repeat=args.repeat)
-            stiff = f"{t_stiff / wall_stiff:.3g}"
+            configs["stiff"] = p.replace(solver_method=2)
+        best = turns(configs, drive, args.budget, args.dt, args.repeat)
+        (t_exp, wall_exp, _, _), (t_auto, wall_auto, _, _) = best["explicit"], best["auto"]
+        rt_exp, rt_auto = t_exp / wall_exp, t_auto / wall_auto
+        stiff = f"{best['stiff'][0] / best['stiff'][1]:.3g}" if "stiff" in best else "(auto)"
         partial = "" if t_exp >= T_END - 1e-9 else f" ({t_exp:.3g} s)"
         lines.append(f"{name:34s} {p.n_girder:>2d},{p.n_rope:<2d} {omega:11.4g} "
                      f"{method:>10s} {rt_exp:10.3g}{partial:4s} {rt_auto:10.3g} {rt_auto / rt_exp:9.3g} "
