@@ -1,26 +1,172 @@
-/* Elementary functions with the same bits under every C library (the results, and the step
- * sizes they decide, must not depend on the machine: README, "Reproducible"). */
+/* Elementary functions from IEEE basic operations only (+ - * /, sqrt, and the exact frexp,
+ * ldexp, floor), so that they give the same bits under every C library and on every CPU.
+ * The C library's are not correctly rounded everywhere: the Windows C runtime's pow differs
+ * from glibc's in the last place, which changed a run by 5e-10, its sin and cos differ too,
+ * and glibc itself picks its sin and cos by the CPU (an FMA variant where the CPU has FMA).
+ * The results of the core, and the step sizes that decide them, must not depend on either
+ * (docs/model.md, "The same bits everywhere"). Accuracy: within 1 ulp of the exact value for sin and cos on
+ * the arguments the core meets (|x| < 1e5), a few ulp for the others (tests/model/test_detmath.py). */
 #include <math.h>
 
 #include "detmath.h"
 
-/* x^y for x > 0 (finite) from IEEE basic operations only (frexp and ldexp are exact), so
- * that the step sizes, and with them the results, are the same bits under every C library:
- * pow is not correctly rounded everywhere (the Windows C runtime's differs from glibc's in
- * the last place, which changed a run by 5e-10). ln by the atanh series on [0.71, 1.41),
- * exp by Taylor on |r| <= ln(2)/2; both to round-off. */
-double crane_det_pow(double x, double y)
+static const double LN2 = 0.6931471805599453;
+static const double PI = 3.141592653589793, PI_2 = 1.5707963267948966;
+
+double crane_det_log(double x)
 {
-    static const double LN2 = 0.6931471805599453;
     int e;
     double m = frexp(x, &e);
     if (m < 0.7071067811865476) { m *= 2; e--; }
+    /* ln m = 2 atanh s, s = (m - 1) / (m + 1), |s| < 0.172 */
     const double s = (m - 1) / (m + 1), s2 = s * s;
     double sum = 0, term = s;
     for (int k = 1; k <= 31; k += 2) { sum += term / k; term *= s2; }
-    const double t = y * (2 * sum + e * LN2);
-    const double k = floor(t / LN2 + 0.5), r = t - k * LN2;
+    return 2 * sum + e * LN2;
+}
+
+double crane_det_exp(double t)
+{
+    if (!(t < 709.7)) return t != t ? t : INFINITY;
+    if (t < -745.2) return 0;
+    /* |r| <= ln(2)/2; ln 2 in two parts (fdlibm's), k times the first exact for |k| < 2^21 */
+    static const double LN2_HI = 6.93147180369123816490e-01, LN2_LO = 1.90821492927058770002e-10;
+    const double k = floor(t / LN2 + 0.5), r = (t - k * LN2_HI) - k * LN2_LO;
     double ex = 1, p = 1;
     for (int i = 1; i <= 20; i++) { p *= r / i; ex += p; }
     return ldexp(ex, (int)k);
+}
+
+/* x^y for x > 0 (finite): exp(y ln x) by the two above, to round-off */
+double crane_det_pow(double x, double y)
+{
+    return crane_det_exp(y * crane_det_log(x));
+}
+
+/* ------------------------------------------------------------------ sin, cos */
+
+/* sin and cos of x + y on [-pi/4, pi/4], y a tail below an ulp of x: the kernels of fdlibm
+ * (k_sin.c, k_cos.c: minimax polynomials, error below 2^-58) */
+static double kernel_sin(double x, double y)
+{
+    static const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                        S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                        S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+    const double z = x * x, v = z * x, r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+    return x - ((z * (0.5 * y - v * r) - y) - v * S1);
+}
+
+static double kernel_cos(double x, double y)
+{
+    static const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                        C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                        C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+    const double z = x * x;
+    const double r = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    const double hz = 0.5 * z, w = 1 - hz;
+    return w + (((1 - w) - hz) + (z * r - x * y));
+}
+
+/* x = n pi/2 + (y0 + y1), |y0 + y1| <= pi/4 (about), n mod 4 returned: fdlibm's
+ * e_rem_pio2.c for medium arguments, pi/2 in parts of 33 bits so that n times a part is
+ * exact for |n| < 2^20, a second and third part only where the first cancelled that many
+ * bits of x (the subtraction before is then exact) */
+static int reduce(double x, double *y0, double *y1)
+{
+    static const double INV_PIO2 = 6.36619772367581382433e-01,
+                        P1 = 1.57079632673412561417e+00, P1T = 6.07710050650619224932e-11,
+                        P2 = 6.07710050630396597660e-11, P2T = 2.02226624879595063154e-21,
+                        P3 = 2.02226624871116645580e-21, P3T = 8.47842766036889956997e-32;
+    const double fn = floor(x * INV_PIO2 + 0.5);
+    int ex, ey;
+    frexp(x, &ex);
+    double r = x - fn * P1, w = fn * P1T, y = r - w;
+    frexp(y, &ey);
+    if (ex - ey > 16) {
+        double t = r;
+        w = fn * P2;
+        r = t - w;
+        w = fn * P2T - ((t - r) - w);
+        y = r - w;
+        frexp(y, &ey);
+        if (ex - ey > 49) {
+            t = r;
+            w = fn * P3;
+            r = t - w;
+            w = fn * P3T - ((t - r) - w);
+            y = r - w;
+        }
+    }
+    *y0 = y;
+    *y1 = (r - y) - w;
+    const long n = (long)fn;
+    return (int)(((n % 4) + 4) % 4);
+}
+
+void crane_det_sincos(double x, double *s, double *c)
+{
+    if (!(fabs(x) < 1e5)) {   /* not met by the core; the C library's, NaN for NaN and inf */
+        *s = sin(x);
+        *c = cos(x);
+        return;
+    }
+    double y0, y1;
+    const int n = reduce(x, &y0, &y1);
+    const double sn = kernel_sin(y0, y1), cs = kernel_cos(y0, y1);
+    switch (n) {
+    case 0: *s = sn; *c = cs; break;
+    case 1: *s = cs; *c = -sn; break;
+    case 2: *s = -sn; *c = -cs; break;
+    default: *s = -cs; *c = sn; break;
+    }
+}
+
+double crane_det_sin(double x)
+{
+    double s, c;
+    crane_det_sincos(x, &s, &c);
+    return s;
+}
+
+double crane_det_cos(double x)
+{
+    double s, c;
+    crane_det_sincos(x, &s, &c);
+    return c;
+}
+
+/* --------------------------------------------------------------- atan2, asin */
+
+/* atan on [0, 1]: two half-angle steps, atan x = 2 atan(x / (1 + sqrt(1 + x^2))), bring it
+ * below tan(pi/16) = 0.199, where the Taylor series has converged after 13 terms */
+static double atan_01(double x)
+{
+    for (int i = 0; i < 2; i++) x = x / (1 + sqrt(1 + x * x));
+    const double x2 = x * x;
+    double sum = 0, term = x;
+    for (int k = 1; k <= 25; k += 2) {
+        sum += (k % 4 == 1 ? term : -term) / k;
+        term *= x2;
+    }
+    return 4 * sum;
+}
+
+double crane_det_atan2(double y, double x)
+{
+    if (y != y || x != x) return y + x;
+    if (y == 0 && x == 0) return signbit(x) ? (signbit(y) ? -PI : PI) : y;
+    const double ay = fabs(y), ax = fabs(x);
+    double a;
+    if (isinf(ay) || isinf(ax))
+        a = isinf(ay) ? (isinf(ax) ? PI_2 / 2 : PI_2) : 0;
+    else
+        a = ay <= ax ? atan_01(ay / ax) : PI_2 - atan_01(ax / ay);
+    if (signbit(x)) a = PI - a;
+    return signbit(y) ? -a : a;
+}
+
+double crane_det_asin(double x)
+{
+    if (!(fabs(x) <= 1)) return NAN;
+    return crane_det_atan2(x, sqrt((1 - x) * (1 + x)));
 }

@@ -19,8 +19,10 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
         /* girder shape at the trolley, total time derivatives (README, "Bodies and energies") */
         double w = 0, wx = 0, wxx = 0, wd = 0, wdx = 0;
         double v = 0, vx = 0, vxx = 0, vd = 0, vdx = 0;
-        const double th = CRANE_PI * X / m->L, c1 = cos(th);
-        double sp = 0, cp = 1, si = sin(th), ci = c1;   /* sin, cos of (i-1) th and i th */
+        const double th = CRANE_PI * X / m->L;
+        double c1, s1;
+        crane_det_sincos(th, &s1, &c1);
+        double sp = 0, cp = 1, si = s1, ci = c1;   /* sin, cos of (i-1) th and i th */
         for (int i = 0; i < N; i++) {
             const double kw = (i + 1) * CRANE_PI / m->L;
             const double S = si, Sp = kw * ci, Spp = -kw * kw * si;
@@ -43,7 +45,9 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
         /* rope direction and its derivatives */
         const int ix = 2 * N + 2 * M + 2 * r, iy = ix + 1;
         const double tx = q[ix], ty = q[iy], txd = qd[ix], tyd = qd[iy];
-        const double sx = sin(tx), cx = cos(tx), sy = sin(ty), cy = cos(ty);
+        double sx, cx, sy, cy;
+        crane_det_sincos(tx, &sx, &cx);
+        crane_det_sincos(ty, &sy, &cy);
         const double e[3] = {sx * cy, sy, cx * cy};
         const double ex[3] = {cx * cy, 0, -sx * cy};
         const double ey[3] = {-sx * sy, cy, -cx * sy};

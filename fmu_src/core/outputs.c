@@ -106,8 +106,8 @@ static void cargo_outputs(const crane_model *m, const crane_kin *k, double lam, 
     out[CRANE_OUT_CARGO_X] = 0.5 * (k->p[0][0] + k->p[1][0]);
     out[CRANE_OUT_CARGO_Y] = y0 + 0.5 * (k->p[0][1] + k->p[1][1]);
     out[CRANE_OUT_CARGO_Z] = 0.5 * (k->p[0][2] + k->p[1][2]);
-    out[CRANE_OUT_CARGO_PITCH] = asin(fmax(-1, fmin(1, -dp[2] / len)));
-    out[CRANE_OUT_CARGO_YAW] = atan2(dp[1], dp[0]);
+    out[CRANE_OUT_CARGO_PITCH] = crane_det_asin(fmax(-1, fmin(1, -dp[2] / len)));
+    out[CRANE_OUT_CARGO_YAW] = crane_det_atan2(dp[1], dp[0]);
     out[CRANE_OUT_CARGO_AXIALFORCE] = status == CRANE_OK ? 2 * lam * m->d : NAN;
     out[CRANE_OUT_CONSTRAINTRESIDUAL] = len - m->d;
 }

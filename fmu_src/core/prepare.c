@@ -95,7 +95,7 @@ int crane_check_parameters(const double *par, crane_message *msg)
 static void gauss_legendre(int n, double *x, double *w)
 {
     for (int i = 0; i < n; i++) {
-        double z = cos(CRANE_PI * (i + 0.75) / (n + 0.5)), dp = 1;
+        double z = crane_det_cos(CRANE_PI * (i + 0.75) / (n + 0.5)), dp = 1;
         for (int it = 0; it < 100; it++) {
             double p0 = 1, p1 = z;
             for (int k = 2; k <= n; k++) {
@@ -117,8 +117,10 @@ static void rope_shapes(double eta, int M, double *phi, double *dphi)
 {
     if (M) { phi[0] = eta; dphi[0] = 1; }
     for (int j = 1; j < M; j++) {
-        phi[j] = sin(j * CRANE_PI * eta);
-        dphi[j] = j * CRANE_PI * cos(j * CRANE_PI * eta);
+        double s, c;
+        crane_det_sincos(j * CRANE_PI * eta, &s, &c);
+        phi[j] = s;
+        dphi[j] = j * CRANE_PI * c;
     }
 }
 
@@ -185,8 +187,8 @@ static void prepare_girder(const double *par, crane_model *m)
         m->Kb[i] = EIv * kw * kw * kw * kw * L / 2;
         m->Da[i] = 2 * zeta * kw * kw * sqrt(EIw / mu) * m->mgir;
         m->Db[i] = 2 * zeta * kw * kw * sqrt(EIv / mu) * m->mgir;
-        m->ints[i] = L * (1 - cos((i + 1) * CRANE_PI)) / ((i + 1) * CRANE_PI);
-        m->sin_mid[i] = sin((i + 1) * CRANE_PI / 2);
+        m->ints[i] = L * (1 - crane_det_cos((i + 1) * CRANE_PI)) / ((i + 1) * CRANE_PI);
+        m->sin_mid[i] = crane_det_sin((i + 1) * CRANE_PI / 2);
     }
 }
 

@@ -53,7 +53,7 @@ static int no_closure(const crane_model *m, double *q, crane_message *msg)
         hi = fmax(hi, dist);
     }
     const double *par = m->par, l1 = par[CRANE_PAR_ROPE1_L], l2 = par[CRANE_PAR_ROPE2_L];
-    const double dy = fabs(l1 * sin(par[CRANE_PAR_INIT_THETAY1]) - l2 * sin(par[CRANE_PAR_INIT_THETAY2]));
+    const double dy = fabs(l1 * crane_det_sin(par[CRANE_PAR_INIT_THETAY1]) - l2 * crane_det_sin(par[CRANE_PAR_INIT_THETAY2]));
     char d[48];
     crane_format_real(d, sizeof d, m->d);
     if (dy > m->d)

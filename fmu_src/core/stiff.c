@@ -204,7 +204,7 @@ static double spectral_radius(const crane_model *m, const double *A, int *top)
 {
     const int n = m->n, ny = 2 * n, iterations = 400, averaged = 200;
     double x[MAXY], u[MAXY], v[MAXY], weight[MAXN], log_growth = 0;
-    for (int i = 0; i < ny; i++) x[i] = 1 + 0.5 * sin(1.0 + i);
+    for (int i = 0; i < ny; i++) x[i] = 1 + 0.5 * crane_det_sin(1.0 + i);
     for (int i = 0; i < n; i++) weight[i] = 1;
     for (int r = 0; r < 2; r++) {
         const int ix = 2 * m->N + 2 * m->M + 2 * r;
@@ -217,7 +217,7 @@ static double spectral_radius(const crane_model *m, const double *A, int *top)
         double norm = 0, before = 0;
         for (int i = 0; i < ny; i++) { norm += v[i] * v[i]; before += x[i] * x[i]; }
         if (!(norm > 0) || !isfinite(norm)) return norm == 0 ? 0 : NAN;
-        if (it >= iterations - averaged) log_growth += 0.5 * log(norm / before);
+        if (it >= iterations - averaged) log_growth += 0.5 * crane_det_log(norm / before);
         norm = sqrt(norm);
         for (int i = 0; i < ny; i++) x[i] = v[i] / norm;
         if (it >= iterations - 2)
@@ -226,7 +226,7 @@ static double spectral_radius(const crane_model *m, const double *A, int *top)
     *top = 0;
     for (int i = 1; i < n; i++)
         if (size[i] > size[*top]) *top = i;
-    return sqrt(exp(log_growth / averaged));   /* growth of J^2 per iteration: radius^2 */
+    return sqrt(crane_det_exp(log_growth / averaged));   /* growth of J^2 per iteration: radius^2 */
 }
 
 /* ------------------------------------------------------- velocity error weight */

@@ -208,7 +208,8 @@ def test_win64_dll_under_wine_equals_linux(md, unzipped, baseline_inputs, linux_
                                            tmp_path_factory):
     """The Windows DLL in a Windows C host (cross-compiled, run by wine): instantiate,
     initialize, 1000 steps, state save/restore and serialize, terminate; its outputs equal
-    the Linux binary's to 1e-12 (the Windows C runtime's maths, here wine's, is not glibc's)."""
+    the Linux binary's bit for bit (the core uses no elementary function of the C library,
+    whose Windows runtime, here wine's, is not glibc)."""
     host = compile_windows_host(2, tmp_path_factory.mktemp("winhost") / "standalone_host2.exe")
     args = host_arguments(md, wine.path(unzipped), wine.path(baseline_inputs), save_at=400)
     done = wine.run(host, args)
@@ -217,7 +218,36 @@ def test_win64_dll_under_wine_equals_linux(md, unzipped, baseline_inputs, linux_
     assert flags["RESTORE_EQUAL"] == ["1"] and flags["DESERIALIZE_EQUAL"] == ["1"] and "DONE" in flags
     err, name = max_error(result, linux_run[0])
     print(f"win64 under wine vs linux64: {err:.2e} ({name})")
-    assert len(result["time"]) == 1001 and err <= 1e-12, (name, err)
+    assert len(result["time"]) == 1001 and err == 0, (name, err)
+
+
+# the validation crane at N = 7, M = 3: the rope's sine shapes and the stiff method
+STIFF_CRANE = {**VARIANTS["stiff"][0], "girder.modes": 7, "rope.modes": 3}
+
+
+@pytest.mark.parametrize("method", [0, 1])
+def test_win64_dll_under_wine_equals_linux_bit_for_bit(method, md, unzipped, baseline_inputs, wine,
+                                                       tmp_path_factory):
+    """The validation crane at N = 7, M = 3 in the Windows DLL under wine and in the Linux
+    binary, by the automatic choice (the stiff method, RADAU5) and by the explicit method:
+    the same bits, since the core uses no elementary function of the C library (detmath.c);
+    with the C library's sin, cos and pow they differed from the second step on."""
+    values = {**STIFF_CRANE, "solver.method": method}
+    expected_method = "stiff" if method == 0 else "explicit"
+    assert crane.Equations(crane.Parameters.from_fmi(values)).solver()["method"] == expected_method
+    args = dict(start_values=values, stop=5.0)
+    linux = compile_linux_host(2, tmp_path_factory.mktemp("host") / "standalone_host2")
+    done = subprocess.run([str(linux), *host_arguments(md, unzipped, str(baseline_inputs), **args)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    expected = parse_host(done.stdout)[0]
+    host = compile_windows_host(2, tmp_path_factory.mktemp("winhost") / "standalone_host2.exe")
+    done = wine.run(host, host_arguments(md, wine.path(unzipped), wine.path(baseline_inputs), **args))
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    result = parse_host(done.stdout)[0]
+    assert len(result["time"]) == 501
+    for name in ("time", *OUTPUT_NAMES):
+        np.testing.assert_array_equal(result[name], expected[name], err_msg=name)
 
 
 def _libcosim_and_fmpy_error(fmu):
