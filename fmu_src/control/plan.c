@@ -8,13 +8,14 @@
 #include <stdlib.h>
 
 #include "control.h"
+#include "detmath.h"   /* the core's exp: the same bits under every C library */
 
 #define PI 3.141592653589793
 
 void ctl_zvd_shaper(double omega, double zeta, double h, double *amp, int *delay)
 {
     const double s = sqrt(1 - zeta * zeta);
-    const double K = exp(-zeta * PI / s), norm = (1 + K) * (1 + K);
+    const double K = crane_det_exp(-zeta * PI / s), norm = (1 + K) * (1 + K);
     amp[0] = 1.0 / norm;
     amp[1] = 2 * K / norm;
     amp[2] = K * K / norm;
