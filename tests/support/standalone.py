@@ -47,6 +47,9 @@ VARIANTS = {
     "asymmetric": ({"rope1.l": 3.0, "rope2.l": 4.0, "rope1.EA": 1.4e3, "trolley1.m": 0.3,
                     "trolley1.x0": 3.5, "init.thetaY1": 0.03, "init.equilibrium": False,
                     "girder.modes": 4, "rope.modes": 2, "girder.zeta": 0.01}, MIXED),
+    # the option that changes the model (modes.dampAbove), on the stiff crane with rope modes
+    "damped modes": ({"girder.EIw": 4.5e5, "girder.EIv": 4.5e5, "rope1.EA": 2.8e5, "rope2.EA": 2.8e5,
+                      "rope.modes": 2, "modes.dampAbove": 5.0}, MIXED),
 }
 
 
