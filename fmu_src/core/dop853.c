@@ -1,5 +1,5 @@
 /* Dormand-Prince 8(5,3), adaptive, with the lug-distance projection after every accepted
- * step (README, "Integrator"). A jump of an input acceleration is never stepped across:
+ * step (docs/model.md, "Integrator"). A jump of an input acceleration is never stepped across:
  * when the inputs at a communication point differ from the last ones, the integration
  * restarts exactly there. While they are held, the method keeps its own step across the
  * points and serves the state at each point from its 7th-order dense output, so the work
@@ -12,7 +12,7 @@
 
 /* The lower-order pairs, with their FSAL stage (scipy's RK45 and RK23 tables): one
  * Dormand-Prince 5(4) step costs 6 evaluations, one Bogacki-Shampine 3(2) step 3, against
- * DOP853's 12 (README, "Integrator", for when each is used). */
+ * DOP853's 12 (docs/model.md, "Integrator", for when each is used). */
 typedef struct {
     int stages;          /* stages, the FSAL one not counted */
     double order;        /* of the error estimate: err ~ h^order */
@@ -246,7 +246,7 @@ static int low_step(call *c, crane_state *w, int i, double t_end, double K[][MAX
     return settle(c, d);
 }
 
-/* A communication interval that no step will cross (README, "Integrator"): one step of
+/* A communication interval that no step will cross (docs/model.md, "Integrator"): one step of
  * the cheapest pair whose own step size covers it, Bogacki-Shampine 3(2) (3 evaluations a
  * step), then Dormand-Prince 5(4) (6), else DOP853's steps (12 each). A pair that does not
  * fit is tried again after LOW_PROBE intervals, the wait doubling with each failed try, so

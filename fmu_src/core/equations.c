@@ -1,6 +1,6 @@
 /* The equations of motion at one state: kinematics of every body, the mass matrix and the
  * generalized forces, the lug-distance constraint, the accelerations of the index-1 DAE and
- * the projection back onto the constraint (README, "The model"). */
+ * the projection back onto the constraint (docs/model.md). */
 #include <math.h>
 #include <string.h>
 
@@ -16,7 +16,7 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
         const crane_rope *rp = &m->rope[r];
         crane_col *col = k->col[r];
         const double X = pos[1 + r], Xd = vel[1 + r], Xdd = acc[1 + r];
-        /* girder shape at the trolley, total time derivatives (README, "Bodies and energies") */
+        /* girder shape at the trolley, total time derivatives (docs/model.md) */
         double w = 0, wx = 0, wxx = 0, wd = 0, wdx = 0;
         double v = 0, vx = 0, vxx = 0, vd = 0, vdx = 0;
         const double th = CRANE_PI * X / m->L;

@@ -2,7 +2,7 @@
  * functions the core's files share. Only the core's own .c files include this; everything
  * outside the core uses crane.h.
  *
- * Formulation (README, "How the equations are built"): every material point has a position
+ * Formulation (docs/model.md): every material point has a position
  * r(q, t) whose velocity is J q' + r_t. Lagrange's equations of T = 1/2 sum m |r'|^2 are then
  *     (sum m J^T J) q'' = sum J^T (f - m gamma) - dU/dq,   gamma = r'' - J q''
  * so no symbolic differentiation is needed. A rope point is
@@ -59,13 +59,14 @@ struct crane_model {
     int method;                  /* CRANE_EXPLICIT or CRANE_STIFF (solver.method, or chosen) */
     int top_coordinate;          /* the coordinate the highest mode moves most, or -1 */
     double omega_max;            /* highest eigenfrequency (rad/s) at the undeformed state */
-    /* the stiff method's velocity error weight (README, "Stiff cranes"): velocities are
+    /* the stiff method's velocity error weight (docs/model.md, "Stiff cranes"): velocities are
      * measured as W q', W = Phi diag(1 / max(1, omega_k)) Phi^T M from the modes (Phi,
      * omega) of the crane at its undeformed state, so each mode's velocity error counts
      * as a displacement error of the size it causes. n x n, row-major. */
     double vweight[MAXN * MAXN];
     /* modes.dampAbove: the damping added to the modes above it (n x n, row-major; stiff.c),
-     * how many modes that is and the lowest one's frequency (Hz; NaN: none) */
+     * how many modes that is (-1: asked for, but the modes are unknown) and the lowest one's
+     * frequency (Hz; NaN: none) */
     double dmode[MAXN * MAXN];
     int n_damped;
     double damped_from;
@@ -75,7 +76,7 @@ enum { CRANE_EXPLICIT = 1, CRANE_STIFF = 2 };   /* solver.method (0: chosen by t
 #define RADAU5_THET 0.01         /* Jacobian reuse (radau5.h): refreshed below this contraction */
 
 /* The explicit method's own step, which runs ahead of the communication time while the
- * inputs are held (README, "Integrator"): the state's (t, y) is then served from the dense
+ * inputs are held (docs/model.md, "Integrator"): the state's (t, y) is then served from the dense
  * output of the step [dense_t0, t] that covers it. Part of the state, so a restored state
  * repeats the same steps. Component ny of f and dense is the multiplier (its integral in
  * dense), so the outputs at an interpolated point need no evaluation. */

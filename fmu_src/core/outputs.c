@@ -1,6 +1,6 @@
 /* The outputs at a state, written by name (CRANE_OUT_* of the generated crane_config.h, so
  * the order of the table in crane/variables.py is the generator's business, not this file's).
- * README, "The FMU", lists them with units. */
+ * docs/fmus.md, lists them with units. */
 #include <math.h>
 #include <string.h>
 

@@ -3,7 +3,7 @@
  * modal stiffness and damping), computed once per parameter set.
  *
  * The girder's Ritz functions are the bare beam's eigenmodes sin(i pi x / L); the rope's are
- * phi_1(eta) = eta and phi_j(eta) = sin((j-1) pi eta), eta = s / l (README, "Coordinates").
+ * phi_1(eta) = eta and phi_j(eta) = sin((j-1) pi eta), eta = s / l (docs/model.md).
  * The rope integrals are taken by Gauss-Legendre quadrature, exact to round-off for these
  * functions at 96 nodes.
  */
@@ -219,6 +219,11 @@ int crane_prepare(crane_model *m, const double *par, crane_message *msg)
     w.max_steps = par[CRANE_PAR_SOLVER_MAXSTEPS];
     w.theta_max = 1.5;
     crane_choose_method(&w);
+    if (w.n_damped < 0)
+        return crane_fail(msg, CRANE_BAD_PARAMETER, CRANE_PAR_MODES_DAMPABOVE,
+                          "invalid parameter modes.dampAbove = %g Hz: the crane's modes, which it "
+                          "damps, could not be computed at its undeformed state; set it to 0",
+                          par[CRANE_PAR_MODES_DAMPABOVE]);
     *m = w;
     return CRANE_OK;
 }

@@ -1,4 +1,4 @@
-/* Initial coordinates (README, "Initial state"): static equilibrium or undeformed, both on
+/* Initial coordinates (docs/model.md, "Initial state"): static equilibrium or undeformed, both on
  * Phi = 0. The given swing angles thetaX1, thetaY1, thetaY2 are held (as by a fixture
  * released at t = 0); thetaX2 is the one that satisfies the lug-distance constraint. In
  * "equilibrium" the elastic coordinates and thetaX2 are in static equilibrium together with

@@ -318,8 +318,8 @@ static int velocity_weight(const crane_model *m, const double *L, const double *
     return crane_all_finite(W, n * n) ? CRANE_OK : CRANE_NONFINITE;
 }
 
-/* modes.dampAbove (README, "Options that change the model"): a damping ratio of 1 added to every mode above the
- * frequency, D = M Phi_f diag(2 omega_k) Phi_f^T M = (L V_f) diag(2 omega_k) (L V_f)^T over
+/* modes.dampAbove (README, "Options that change the model"): a damping ratio of 1 added to
+ * every mode above the frequency, D = M Phi_f diag(2 omega_k) Phi_f^T M = (L V_f) diag(2 omega_k) (L V_f)^T over
  * the fast modes f, so that they follow their static deflection instead of ringing; the
  * other modes keep their own damping (D Phi_k = 0 for them at the undeformed state). */
 static void mode_damping(crane_model *m, const double *L, const double *V, const double *w2)
@@ -355,7 +355,7 @@ static void mode_damping(crane_model *m, const double *L, const double *V, const
 /* solver.method: as given, or (0) the stiff method above |lambda|max = STIFF_ABOVE. DOP853's
  * step on these cranes settles at |h lambda| of 1-2.5, so it costs 5-12 |lambda|max
  * evaluations per second, RADAU5 800-2,600 at about 1.5 times the cost each (its LU
- * decompositions); measured over 60 s of seven cranes (README, "Stiff cranes") the stiff
+ * decompositions); measured over 60 s of seven cranes (docs/model.md, "Stiff cranes") the stiff
  * method is the faster from about 200 1/s on. The bound sits at 300 1/s so that the paper's six
  * cases (|lambda|max <= 266 1/s) keep the explicit method and their results. */
 #define DOP853_STABILITY 2.5      /* |h lambda| where DOP853's step settles, at best */
@@ -370,7 +370,10 @@ void crane_choose_method(crane_model *m)
     m->damped_from = NAN;
     const int undeformed = crane_undeformed(m, q, NULL) == CRANE_OK;
     const int modes = undeformed && undeformed_modes(m, q, L, dinv, V, w2) == CRANE_OK;
-    if (modes) mode_damping(m, L, V, w2);
+    if (modes)
+        mode_damping(m, L, V, w2);
+    else if (m->par[CRANE_PAR_MODES_DAMPABOVE] > 0)
+        m->n_damped = -1;   /* asked for, not possible: crane_prepare refuses the crane */
     const int known = undeformed && acceleration_jacobian(m, q, A) == CRANE_OK;
     if (known) m->omega_max = spectral_radius(m, A, &m->top_coordinate);
     const int asked = (int)m->par[CRANE_PAR_SOLVER_METHOD];

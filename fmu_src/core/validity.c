@@ -1,4 +1,4 @@
-/* The model's range of validity (README, "Range of validity"): small girder deflections
+/* The model's range of validity (docs/model.md, "Range of validity"): small girder deflections
  * (Euler-Bernoulli beam theory in its linear form, the sine modes of the straight beam),
  * small rope strains (linear elasticity about the loaded static length; a rope that cannot
  * push), and swing angles away from the singular direction of the angle parametrization

@@ -268,7 +268,7 @@ class ElasticDualTrolleyCrane(Fmi2Slave):
         self._log_warnings(0)
 
     def _log_warnings(self, seen: int) -> None:
-        """Log the model's range warnings after the first seen (README, "Range of validity")
+        """Log the model's range warnings after the first seen (docs/model.md, "Range of validity")
         with status fmi2Warning."""
         for text in self._model.warnings[seen:]:
             self.log(text, Fmi2Status.warning)

@@ -2,7 +2,7 @@
 
 The table (``crane.variables.PARAMETERS``) declares every parameter: value reference, FMI
 name, the field of :class:`Parameters`, unit, description, range and baseline value
-(README, "The model"). :class:`Parameters` is generated from it (its fields and defaults),
+(docs/model.md). :class:`Parameters` is generated from it (its fields and defaults),
 so nothing here restates a default or a range. The checks themselves are the C core's.
 """
 from __future__ import annotations

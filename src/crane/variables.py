@@ -53,7 +53,7 @@ def _output(vr, name, unit, description):
     return Variable(vr, name, "output", unit, description)
 
 
-# The crane's parameters; the defaults are the baseline crane (README, "The model").
+# The crane's parameters; the defaults are the baseline crane (docs/model.md).
 PARAMETERS: tuple[Variable, ...] = (
     _parameter(0, 'girder.L', 'L', 'm', 'Girder span between its simple supports', start=10.5, min=0.1, max=1000.0),
     _parameter(1, 'girder.mu', 'mu', 'kg/m', 'Girder mass per unit length', start=0.4, min=0.001, max=1000000.0),

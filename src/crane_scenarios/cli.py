@@ -147,7 +147,7 @@ def _sweep(args, parser) -> int:
     out = args.out or Path("sweep-results") / sw.name
     say = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     try:
-        # the table stays pyarrow's: pandas would cost the client ~40 MiB (README, "Parameter sweeps")
+        # the table stays pyarrow's: pandas would cost the client ~40 MiB (docs/sweeps.md)
         table = sweep_table(sw, out=out, workers=args.workers, scheduler=args.scheduler,
                             fmu=args.fmu, series=args.series, restart=args.restart,
                             progress=say, bar=not args.quiet)

@@ -22,7 +22,7 @@ or another FMU is refused unless ``restart=True``.
 The client imports only what it needs while the sweep runs (dask.distributed, pyarrow, fmpy
 for the FMU's GUID): the table is pyarrow's until :func:`sweep` hands it over as a pandas
 DataFrame (:func:`sweep_table` and the command keep it in pyarrow), and the figures are
-drawn in a child process (README, "Parameter sweeps": the client's memory).
+drawn in a child process (docs/sweeps.md: the client's memory).
 """
 from __future__ import annotations
 
@@ -55,7 +55,7 @@ FLUSH_SECONDS = 1.0
 FLUSH_ROWS = 200
 PROGRESS_INTERVAL = 0.5   # s, the progress bar's refresh on a terminal
 WINDOW_MIN, WINDOW_PER_THREAD = 64, 4   # runs submitted at a time (see _window)
-# The sweep's LocalCluster (README, "Parameter sweeps", speed): on a machine whose every core
+# The sweep's LocalCluster (docs/sweeps.md, speed): on a machine whose every core
 # runs a worker, whatever else wakes up takes its time from a run. Dask's statistical profiler
 # samples every worker's stack every 10 ms (measured: a run of the baseline crane 10 % more CPU);
 # the event loops' tick (20 ms), the system monitor (500 ms) and the nannies' memory check

@@ -2,7 +2,7 @@
 
 Importing scipy.stats costs a process about 60 MiB that it keeps for good; the sweep's client
 draws the samples when it loads the sweep file and would carry them through the whole sweep
-(README, "Parameter sweeps": the client's memory). :func:`latin_hypercube` therefore runs the
+(docs/sweeps.md: the client's memory). :func:`latin_hypercube` therefore runs the
 sampler in ``python -m crane_scenarios.sweeps.samples`` and reads the points back as JSON
 (floats round-trip exactly).
 """
