@@ -7,6 +7,8 @@
  * (docs/model.md, "The same bits everywhere"). Accuracy: within 1 ulp of the exact value for sin and cos on
  * the arguments the core meets (|x| < 1e5), a few ulp for the others (tests/model/test_detmath.py). */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "detmath.h"
 
@@ -71,6 +73,15 @@ static double kernel_cos(double x, double y)
  * e_rem_pio2.c for medium arguments, pi/2 in parts of 33 bits so that n times a part is
  * exact for |n| < 2^20, a second and third part only where the first cancelled that many
  * bits of x (the subtraction before is then exact) */
+/* the biased exponent of x (0 for zero and subnormals), as fdlibm reads it from the high
+ * word: exact and cheaper than frexp */
+static int exponent_of(double x)
+{
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    return (int)((bits >> 52) & 0x7ff);
+}
+
 static int reduce(double x, double *y0, double *y1)
 {
     static const double INV_PIO2 = 6.36619772367581382433e-01,
@@ -78,18 +89,20 @@ static int reduce(double x, double *y0, double *y1)
                         P2 = 6.07710050630396597660e-11, P2T = 2.02226624879595063154e-21,
                         P3 = 2.02226624871116645580e-21, P3T = 8.47842766036889956997e-32;
     const double fn = floor(x * INV_PIO2 + 0.5);
-    int ex, ey;
-    frexp(x, &ex);
+    if (fn == 0) {   /* |x| < pi/4: nothing to reduce */
+        *y0 = x;
+        *y1 = 0;
+        return 0;
+    }
+    const int ex = exponent_of(x);
     double r = x - fn * P1, w = fn * P1T, y = r - w;
-    frexp(y, &ey);
-    if (ex - ey > 16) {
+    if (ex - exponent_of(y) > 16) {
         double t = r;
         w = fn * P2;
         r = t - w;
         w = fn * P2T - ((t - r) - w);
         y = r - w;
-        frexp(y, &ey);
-        if (ex - ey > 49) {
+        if (ex - exponent_of(y) > 49) {
             t = r;
             w = fn * P3;
             r = t - w;
