@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "dlinalg.h"
+#include "linalg.h"
 
 #define EPS DBL_EPSILON
 
@@ -141,52 +142,17 @@ static void sort_order(int n, const double *w, int dir, int *order)
 
 int dl_sym_eigen(int n, const double *a0, double *w, double *v)
 {
-    double *a = malloc(sizeof(double) * (size_t)n * n * 2 + sizeof(double));
+    double *a = malloc(sizeof(double) * ((size_t)n * n * 2 + n + 1));
     int *order = malloc(sizeof(int) * (size_t)(n ? n : 1));
     if (!a || !order) {
         free(a);
         free(order);
         return -1;
     }
-    double *vv = a + (size_t)n * n;
+    double *vv = a + (size_t)n * n, *diag = vv + (size_t)n * n;
     memcpy(a, a0, sizeof(double) * (size_t)n * n);
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < n; j++) vv[i * n + j] = i == j ? 1.0 : 0.0;
-    int converged = 0;
-    for (int sweep = 0; sweep < 100 && !converged; sweep++) {
-        converged = 1;
-        for (int p = 0; p < n - 1; p++)
-            for (int q = p + 1; q < n; q++) {
-                const double apq = a[p * n + q];
-                /* relative threshold: the eigenvalues come out to full relative accuracy */
-                if (fabs(apq) <= EPS * sqrt(fabs(a[p * n + p] * a[q * n + q])) || apq == 0.0)
-                    continue;
-                converged = 0;
-                const double theta = (a[q * n + q] - a[p * n + p]) / (2.0 * apq);
-                const double t = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
-                const double c = 1.0 / sqrt(t * t + 1.0), s = t * c;
-                for (int k = 0; k < n; k++) {           /* columns p, q */
-                    const double akp = a[k * n + p], akq = a[k * n + q];
-                    a[k * n + p] = c * akp - s * akq;
-                    a[k * n + q] = s * akp + c * akq;
-                }
-                for (int k = 0; k < n; k++) {           /* rows p, q */
-                    const double apk = a[p * n + k], aqk = a[q * n + k];
-                    a[p * n + k] = c * apk - s * aqk;
-                    a[q * n + k] = s * apk + c * aqk;
-                }
-                a[p * n + q] = a[q * n + p] = 0.0;
-                for (int k = 0; k < n; k++) {
-                    const double vkp = vv[k * n + p], vkq = vv[k * n + q];
-                    vv[k * n + p] = c * vkp - s * vkq;
-                    vv[k * n + q] = s * vkp + c * vkq;
-                }
-            }
-    }
-    double *diag = malloc(sizeof(double) * (size_t)(n ? n : 1));
-    if (!diag) converged = 0;
-    if (converged) {
-        for (int i = 0; i < n; i++) diag[i] = a[i * n + i];
+    const int status = crane_symmetric_eigen(a, n, vv, diag);   /* the core's (linalg.c) */
+    if (status == 0) {
         sort_order(n, diag, 1, order);
         for (int j = 0; j < n; j++) {
             const int o = order[j];
@@ -195,10 +161,9 @@ int dl_sym_eigen(int n, const double *a0, double *w, double *v)
             for (int i = 0; i < n; i++) v[i * n + j] = sg * vv[i * n + o];
         }
     }
-    free(diag);
     free(a);
     free(order);
-    return converged ? 0 : -1;
+    return status;
 }
 
 int dl_svd(int m, int n, const double *a, double *u, double *s, double *v)

@@ -1,6 +1,7 @@
 /* Dense linear algebra of the core: Cholesky for the mass matrix, LU with partial pivoting
  * for the Newton steps of the static solve, symmetric eigenvalues for the stiff method's
  * error weight. Row-major n x n matrices. */
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -80,28 +81,27 @@ int crane_lu_solve(double *A, int n, double *b)
 }
 
 /* Eigen-decomposition of the symmetric n x n matrix A by cyclic Jacobi rotations: A is
- * overwritten (its diagonal becomes the eigenvalues, in w), the columns of V are the
- * orthonormal eigenvectors. Slow (a few n^3 per sweep) but unconditionally convergent and
- * accurate for eigenvalues spread over many decades. Returns -1 if it does not converge. */
+ * overwritten (its diagonal becomes the eigenvalues, in w, in no particular order), the
+ * columns of V are the orthonormal eigenvectors. A pair is rotated while its off-diagonal
+ * entry exceeds DBL_EPSILON times the geometric mean of its diagonal entries, so the
+ * eigenvalues come out to full relative accuracy, even spread over many decades. Slow (a
+ * few n^3 per sweep) but unconditionally convergent. Returns -1 if A is not finite or it
+ * does not converge in 100 sweeps. The one eigensolver of the C code (the controller's
+ * dl_sym_eigen sorts its result). */
 int crane_symmetric_eigen(double *A, int n, double *V, double *w)
 {
+    for (int i = 0; i < n * n; i++)
+        if (!isfinite(A[i])) return -1;
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) V[i * n + j] = i == j;
-    for (int sweep = 0; sweep < 60; sweep++) {
-        double off = 0, diag = 0;
-        for (int i = 0; i < n; i++) {
-            diag += A[i * n + i] * A[i * n + i];
-            for (int j = i + 1; j < n; j++) off += A[i * n + j] * A[i * n + j];
-        }
-        if (!isfinite(off + diag)) return -1;
-        if (off <= 1e-30 * diag || off == 0) {
-            for (int i = 0; i < n; i++) w[i] = A[i * n + i];
-            return 0;
-        }
-        for (int p = 0; p < n; p++)
+    for (int sweep = 0; sweep < 100; sweep++) {
+        int rotated = 0;
+        for (int p = 0; p < n - 1; p++)
             for (int q = p + 1; q < n; q++) {
                 const double apq = A[p * n + q];
-                if (apq == 0) continue;
+                if (fabs(apq) <= DBL_EPSILON * sqrt(fabs(A[p * n + p] * A[q * n + q])) || apq == 0)
+                    continue;
+                rotated = 1;
                 const double theta = (A[q * n + q] - A[p * n + p]) / (2 * apq);
                 const double t = (theta >= 0 ? 1 : -1) / (fabs(theta) + sqrt(theta * theta + 1));
                 const double c = 1 / sqrt(t * t + 1), s = t * c;
@@ -115,12 +115,17 @@ int crane_symmetric_eigen(double *A, int n, double *V, double *w)
                     A[p * n + k] = c * apk - s * aqk;
                     A[q * n + k] = s * apk + c * aqk;
                 }
+                A[p * n + q] = A[q * n + p] = 0;
                 for (int k = 0; k < n; k++) {     /* V <- V G */
                     const double vkp = V[k * n + p], vkq = V[k * n + q];
                     V[k * n + p] = c * vkp - s * vkq;
                     V[k * n + q] = s * vkp + c * vkq;
                 }
             }
+        if (!rotated) {
+            for (int i = 0; i < n; i++) w[i] = A[i * n + i];
+            return 0;
+        }
     }
     return -1;
 }

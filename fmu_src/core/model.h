@@ -29,6 +29,7 @@
 #define RADAU5_NMAX MAXY
 #include "radau5.h"
 #include "detmath.h"
+#include "linalg.h"
 
 typedef struct {
     double l;                    /* loaded rope length (m) */
@@ -164,11 +165,6 @@ int crane_project(const crane_model *m, const double *pos, const double *vel,
 int crane_same_acc(const double *a, const double *b);
 int crane_held_acc(const double *a, const double *b);
 
-/* linalg.c */
-int crane_cholesky(double *A, int n, double *dinv);
-void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, double *y);
-int crane_lu_solve(double *A, int n, double *b);
-int crane_symmetric_eigen(double *A, int n, double *V, double *w);
 
 /* dop853.c */
 int crane_dop853_advance(const crane_model *m, crane_state *s, double t_end, const double *acc);

@@ -23,7 +23,7 @@ CORE_DIR = Path(_core_package.__file__).resolve().parent
 CORE_SOURCES = tuple(CORE_DIR / f for f in (
     "crane.c", "prepare.c", "statics.c", "equations.c", "linalg.c", "drives.c", "dop853.c",
     "radau5.c", "stiff.c", "validity.c", "outputs.c", "messages.c", "detmath.c"))
-CORE_HEADERS = tuple(CORE_DIR / f for f in ("crane.h", "model.h", "dop853.h", "radau5.h", "detmath.h"))
+CORE_HEADERS = tuple(CORE_DIR / f for f in ("crane.h", "model.h", "dop853.h", "radau5.h", "detmath.h", "linalg.h"))
 # Results must not depend on the building machine: no -march=native, no contraction into
 # FMA; no -ffast-math (the core relies on IEEE semantics: isfinite checks, exact sums).
 CFLAGS_PORTABLE = ("-std=c99", "-O3", "-fno-math-errno", "-ffp-contract=off")

@@ -1,0 +1,11 @@
+/* Dense linear algebra of the C code (linalg.c): row-major n x n matrices, no BLAS, the
+ * same bits everywhere. The core's, and the controller's eigensolver (dlinalg.c). */
+#ifndef CRANE_LINALG_H
+#define CRANE_LINALG_H
+
+int crane_cholesky(double *A, int n, double *dinv);
+void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, double *y);
+int crane_lu_solve(double *A, int n, double *b);
+int crane_symmetric_eigen(double *A, int n, double *V, double *w);
+
+#endif
