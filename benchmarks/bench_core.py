@@ -35,7 +35,7 @@ def best_of(f, repeat=3):
 
 def evaluation_cost(N, M, count=100_000):
     """Seconds per evaluation of q'' and lambda (kinematics, mass matrix, forces, constraint,
-    Cholesky solve), timed inside C by eval_timer.c built with the core's sources."""
+    the mass matrix's solve), timed inside C by eval_timer.c built with the core's sources."""
     with tempfile.TemporaryDirectory() as tmp:
         config.write(tmp)
         exe = Path(tmp) / "eval_timer"
@@ -70,7 +70,7 @@ def main():
               "evaluations", "wall per evaluation (us)"], rows,
               "Wall per evaluation includes the integrator and the Python loop.")
     rec.table("One evaluation of the equations of motion (kinematics, mass matrix, forces, "
-              "constraint, Cholesky solve), timed in C", ["N", "M", "n", "us"], costs)
+              "constraint, the mass matrix's solve), timed in C", ["N", "M", "n", "us"], costs)
     rec.write()
 
 

@@ -1,5 +1,5 @@
 /* Times one evaluation of the equations of motion (kinematics, mass matrix, forces,
- * constraint, Cholesky solve) inside C, so no call from Python is counted.
+ * constraint, the mass matrix's solve) inside C, so no call from Python is counted.
  * Usage: eval_timer N M COUNT; prints microseconds per evaluation. Built by bench_core.py
  * with the core's sources. */
 #define _POSIX_C_SOURCE 199309L   /* clock_gettime */

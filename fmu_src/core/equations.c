@@ -11,10 +11,15 @@
 void crane_kinematics(const crane_model *m, const double *pos, const double *vel,
                        const double *acc, const double *q, const double *qd, crane_kin *k)
 {
-    const int N = m->N, M = m->M, n = m->n, nb = m->nb;
+    const int N = m->N, M = m->M, nb = m->nb, xo = m->ng - m->xoff;   /* xi = q + xo */
     for (int r = 0; r < 2; r++) {
         const crane_rope *rp = &m->rope[r];
         crane_col *col = k->col[r];
+        int nc = m->gcols;
+        if (m->reduced) {            /* w(X_r), v(X_r): xi_r, xi_(2 + r) */
+            col[0] = (crane_col){r, 0, {0, 0, 1}};
+            col[1] = (crane_col){2 + r, 0, {0, 1, 0}};
+        }
         const double X = pos[1 + r], Xd = vel[1 + r], Xdd = acc[1 + r];
         /* girder shape at the trolley, total time derivatives (docs/model.md) */
         double w = 0, wx = 0, wxx = 0, wd = 0, wdx = 0;
@@ -29,8 +34,11 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
             const double a = q[i], ad = qd[i], b = q[N + i], bd = qd[N + i];
             w += a * S; wx += a * Sp; wxx += a * Spp; wd += ad * S; wdx += ad * Sp;
             v += b * S; vx += b * Sp; vxx += b * Spp; vd += bd * S; vdx += bd * Sp;
-            col[i] = (crane_col){i, 0, {0, 0, S}};
-            col[N + i] = (crane_col){N + i, 0, {0, S, 0}};
+            k->S[r][i] = S;
+            if (!m->reduced) {       /* the modal coordinates themselves */
+                col[i] = (crane_col){i, 0, {0, 0, S}};
+                col[N + i] = (crane_col){N + i, 0, {0, S, 0}};
+            }
             const double sn = 2 * c1 * si - sp, cn = 2 * c1 * ci - cp;
             sp = si; cp = ci; si = sn; ci = cn;
         }
@@ -63,7 +71,7 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
         for (int j = 0; j < M; j++) {
             const int ic = 2 * N + r * M + j, a = 1 + j;
             const double cj = q[ic], cjd = qd[ic];
-            col[2 * N + j] = (crane_col){ic, a, {e[0], e[1], e[2]}};
+            col[nc++] = (crane_col){ic + xo, a, {e[0], e[1], e[2]}};
             k->lam[r][a] = cj;
             for (int i = 0; i < 3; i++) {
                 k->g[r][a][i] = 2 * cjd * ed[i] + cj * kap[i];
@@ -73,9 +81,9 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
         }
         const int as = M + 1;
         k->lam[r][as] = 1;
-        col[2 * N + M] = (crane_col){ix, -1, {ex[0], ex[1], ex[2]}};
-        col[2 * N + M + 1] = (crane_col){iy, -1, {ey[0], ey[1], ey[2]}};
-        k->ncol[r] = 2 * N + M + 2;
+        col[nc++] = (crane_col){ix + xo, -1, {ex[0], ex[1], ex[2]}};
+        col[nc++] = (crane_col){iy + xo, -1, {ey[0], ey[1], ey[2]}};
+        k->ncol[r] = nc;
         for (int i = 0; i < 3; i++) {
             k->g[r][as][i] = kap[i];
             k->V[r][as][i] = ed[i];
@@ -92,7 +100,7 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
                 pp += rp->fend[a] * k->P[r][a][i];
             }
             k->gp[r][i] = gp; k->vp[r][i] = vp; k->p[r][i] = pp;
-            memset(k->Jp[r][i], 0, (size_t)n * sizeof(double));
+            memset(k->Jp[r][i], 0, (size_t)m->nx * sizeof(double));
         }
         for (int c = 0; c < k->ncol[r]; c++) {
             const double sig = col[c].kind >= 0 ? rp->fend[col[c].kind] : lam_end;
@@ -103,20 +111,54 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
 
 /* ------------------------------------------------------ mass, forces, constraint */
 
-/* M (n x n, row-major: its lower triangle, which is all the Cholesky factor reads; the upper
- * stays zero, crane_equations mirrors it) and the generalized force f = Q_gravity - bias -
- * dU/dq - damping.
+/* T^T x: the girder's deflections w(X_1), w(X_2), v(X_1), v(X_2) of the n-vector x */
+static void at_trolleys(const crane_model *m, const crane_kin *k, const double *x, double *t)
+{
+    const int N = m->N;
+    for (int r = 0; r < 2; r++) {
+        double w = 0, v = 0;
+        for (int i = 0; i < N; i++) { w += k->S[r][i] * x[i]; v += k->S[r][i] * x[N + i]; }
+        t[r] = w;
+        t[2 + r] = v;
+    }
+}
+
+/* xi = E^T x: the girder's part of the n-vector x at the trolleys (if reduced), the rest
+ * as is */
+void crane_to_reduced(const crane_model *m, const crane_kin *k, const double *x, double *xi)
+{
+    if (m->reduced) at_trolleys(m, k, x, xi);
+    memcpy(xi + m->ng, x + m->xoff, (size_t)(m->nx - m->ng) * sizeof(double));
+}
+
+/* x += E xi: a force on xi as generalized forces of q */
+static void add_from_reduced(const crane_model *m, const crane_kin *k, const double *xi,
+                             double *x)
+{
+    const int N = m->N, ng = m->ng, xo = m->xoff - ng;
+    if (m->reduced)
+        for (int i = 0; i < N; i++) {
+            x[i] += k->S[0][i] * xi[0] + k->S[1][i] * xi[1];
+            x[N + i] += k->S[0][i] * xi[2] + k->S[1][i] * xi[3];
+        }
+    for (int c = ng; c < m->nx; c++) x[c + xo] += xi[c];
+}
+
+/* The mass matrix is M = diag(mgir I, 0) + E K E^T: the girder's own modal mass and K, the
+ * mass of trolleys, ropes and cargo in the reduced coordinates xi (nx x nx, row-major, its
+ * lower triangle; docs/model.md, "Mass matrix"); f the generalized force in q,
+ * f = Q_gravity - bias - dU/dq - damping.
  * Rope r contributes sum over its columns c, c' of (kappa_c W kappa_c') (u_c . u_c'):
  * W the Gram of the basis, mass-weighted, with the trolley in W[0][0]. */
-void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
-                     const double *q, const double *qd, double *Mm, double *f)
+static void assemble_reduced(const crane_model *m, const crane_kin *k, const double *acc,
+                             const double *q, const double *qd, double *K, double *f)
 {
-    const int N = m->N, M = m->M, n = m->n, nb = m->nb;
-    memset(Mm, 0, (size_t)n * n * sizeof(double));
+    const int N = m->N, M = m->M, n = m->n, nb = m->nb, nx = m->nx;
+    double fx[MAXX];             /* the forces on xi */
+    memset(K, 0, (size_t)nx * nx * sizeof(double));
     memset(f, 0, (size_t)n * sizeof(double));
+    memset(fx, 0, (size_t)nx * sizeof(double));
     for (int i = 0; i < N; i++) {
-        Mm[i * n + i] += m->mgir;
-        Mm[(N + i) * n + N + i] += m->mgir;
         f[i] -= m->Ka[i] * q[i] + m->Da[i] * qd[i];
         f[N + i] -= m->Kb[i] * q[N + i] + m->Db[i] * qd[N + i] + m->mu * m->ints[i] * acc[0];
     }
@@ -131,13 +173,12 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
         const crane_col *col = k->col[r];
         const int nc = k->ncol[r];
         const double *lam = k->lam[r];
-        double Wlam[MAXB], lWl = 0, Wg[MAXB][3], lamWg[3] = {0, 0, 0}, lwg = 0;
+        double Wlam[MAXB], lWl = 0, Wg[MAXB][3], lamWg[3] = {0, 0, 0};
         for (int a = 0; a < nb; a++) {
             double s = 0;
             for (int b = 0; b < nb; b++) s += rp->W[a * MAXB + b] * lam[b];
             Wlam[a] = s;
             lWl += lam[a] * s;
-            lwg += lam[a] * rp->wg[a];
         }
         /* Wg_a = sum_b W_ab g_b - g wg_a e_z: inertia bias minus gravity, per basis function */
         for (int a = 0; a < nb; a++) {
@@ -152,7 +193,7 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
         for (int c = 0; c < nc; c++) {
             const crane_col *A = &col[c];
             const double *Wg_c = A->kind >= 0 ? Wg[A->kind] : lamWg;
-            f[A->gc] -= A->u[0] * Wg_c[0] + A->u[1] * Wg_c[1] + A->u[2] * Wg_c[2];
+            fx[A->gc] -= A->u[0] * Wg_c[0] + A->u[1] * Wg_c[1] + A->u[2] * Wg_c[2];
             for (int c2 = c; c2 < nc; c2++) {
                 const crane_col *B = &col[c2];
                 double kWk;
@@ -162,7 +203,7 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
                     kWk = B->kind >= 0 ? Wlam[B->kind] : lWl;
                 if (kWk == 0) continue;
                 const double uu = A->u[0] * B->u[0] + A->u[1] * B->u[1] + A->u[2] * B->u[2];
-                Mm[B->gc * n + A->gc] += kWk * uu;   /* lower triangle: B->gc >= A->gc */
+                K[B->gc * nx + A->gc] += kWk * uu;   /* lower triangle: B->gc >= A->gc */
             }
         }
         /* rope elasticity: static tension, stiffness, Kelvin-Voigt damping */
@@ -177,13 +218,13 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
     /* cargo: C = [[A, B], [B, A]], so sum_kl C_kl Jp_k^T Jp_l =
      * (A + B)/2 Js^T Js + (A - B)/2 Jd^T Jd with Js = Jp_1 + Jp_2, Jd = Jp_2 - Jp_1 */
     const double cs = 0.5 * (m->C[0] + m->C[1]), cd = 0.5 * (m->C[0] - m->C[1]);
-    double Js[3][MAXN], Jd[3][MAXN], gs[3], gd[3];
-    int nz[MAXN], nnz = 0;
+    double Js[3][MAXX], Jd[3][MAXX], gs[3], gd[3];
+    int nz[MAXX], nnz = 0;
     for (int i = 0; i < 3; i++) {
         gs[i] = k->gp[0][i] + k->gp[1][i];
         gd[i] = k->gp[1][i] - k->gp[0][i];
     }
-    for (int c = 0; c < n; c++) {
+    for (int c = 0; c < nx; c++) {
         int any = 0;
         for (int i = 0; i < 3; i++) {
             Js[i][c] = k->Jp[0][i][c] + k->Jp[1][i][c];
@@ -194,14 +235,14 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
     }
     for (int a = 0; a < nnz; a++) {
         const int c = nz[a];
-        f[c] -= cs * (Js[0][c] * gs[0] + Js[1][c] * gs[1] + Js[2][c] * gs[2])
-                + cd * (Jd[0][c] * gd[0] + Jd[1][c] * gd[1] + Jd[2][c] * gd[2])
-                - 0.5 * m->mp * m->g * Js[2][c];
+        fx[c] -= cs * (Js[0][c] * gs[0] + Js[1][c] * gs[1] + Js[2][c] * gs[2])
+                 + cd * (Jd[0][c] * gd[0] + Jd[1][c] * gd[1] + Jd[2][c] * gd[2])
+                 - 0.5 * m->mp * m->g * Js[2][c];
     }
     /* row by row, so that each row's entries are contiguous */
     for (int b = 0; b < nnz; b++) {
         const int c2 = nz[b];
-        double *row = Mm + c2 * n;
+        double *row = K + c2 * nx;
         const double s0 = Js[0][c2], s1 = Js[1][c2], s2 = Js[2][c2];
         const double d0 = Jd[0][c2], d1 = Jd[1][c2], d2 = Jd[2][c2];
         for (int a = 0; a <= b; a++) {
@@ -210,24 +251,130 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
                       + cd * (Jd[0][c] * d0 + Jd[1][c] * d1 + Jd[2][c] * d2);
         }
     }
+    add_from_reduced(m, k, fx, f);
 }
 
-/* constraint Phi = |p2 - p1|^2 - d^2: gradient, time derivative and the right-hand side
- * of Phi_q q'' = rhs (the part of Phi'' not proportional to q'') */
-void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, double *Phi,
-                       double *Phid, double *rhs)
+/* The mass matrix M (n x n, row-major: its lower triangle, which is all the Cholesky factor
+ * reads; the upper stays zero, crane_equations mirrors it) and the generalized force f, for
+ * the statics, the modes and the tests; the integration solves with M in reduced form
+ * (crane_mass_solve). */
+void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
+                    const double *q, const double *qd, double *Mm, double *f)
 {
-    double dp[3], dv[3], dg[3];
+    const int N = m->N, n = m->n, nx = m->nx, ng = m->ng;
+    double K[MAXX * MAXX], E[MAXN * MAXX], EK[MAXN * MAXX];
+    assemble_reduced(m, k, acc, q, qd, K, f);
+    for (int a = 0; a < nx; a++)
+        for (int b = a + 1; b < nx; b++) K[a * nx + b] = K[b * nx + a];
+    memset(E, 0, (size_t)n * nx * sizeof(double));
+    if (m->reduced)
+        for (int i = 0; i < N; i++)
+            for (int r = 0; r < 2; r++) {
+                E[i * nx + r] = k->S[r][i];
+                E[(N + i) * nx + 2 + r] = k->S[r][i];
+            }
+    for (int c = ng; c < nx; c++) E[(c - ng + m->xoff) * nx + c] = 1;
+    for (int i = 0; i < n; i++)
+        for (int b = 0; b < nx; b++) {
+            double s = 0;
+            for (int a = 0; a < nx; a++) s += E[i * nx + a] * K[a * nx + b];
+            EK[i * nx + b] = s;
+        }
+    memset(Mm, 0, (size_t)n * n * sizeof(double));
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j <= i; j++) {
+            double s = 0;
+            for (int b = 0; b < nx; b++) s += EK[i * nx + b] * E[j * nx + b];
+            Mm[i * n + j] = s;
+        }
+    for (int i = 0; i < 2 * N; i++) Mm[i * n + i] += m->mgir;
+}
+
+/* x <- M^-1 x and y <- M^-1 y, M = diag(mgir I, 0) + E K E^T (K from assemble_reduced, its
+ * lower triangle), by blocks (docs/model.md, "Mass matrix"): K = [[Kgg, Kgr], [Krg, Krr]]
+ * over xi's girder part (4) and the rope coordinates. Eliminating the rope coordinates,
+ * x_r = Krr^-1 (b_r - Krg T^T x_g), leaves (mgir I + T S T^T) x_g = b_g - T Kgr Krr^-1 b_r
+ * with S = Kgg - Kgr Krr^-1 Krg (4 x 4) and T the mode shapes at the trolleys, which
+ * Woodbury's identity solves with the 4 x 4 matrix mgir I + G S, G = T^T T: a factor of the
+ * ropes' size and one of 4, whatever the number of girder modes. 0, or -1 if M is singular. */
+static int mass_solve(const crane_model *m, const crane_kin *k, const double *K, double *x,
+                      double *y)
+{
+    const int N = m->N, nx = m->nx, ng = m->ng, nr = nx - ng, xo = m->xoff;
+    double Lr[MAXX * MAXX], dinv[MAXX], Y[4][MAXX], S[4][4], Z[16], G[2][2] = {{0, 0}, {0, 0}};
+    int piv[4];
+    for (int i = 0; i < nr; i++) {
+        const double *Ki = K + (ng + i) * nx;
+        memcpy(Lr + i * nr, Ki + ng, (size_t)(i + 1) * sizeof(double));
+        for (int a = 0; a < ng; a++) Y[a][i] = Ki[a];   /* Krg */
+    }
+    if (!m->reduced)                         /* xi = q: M = K + the girder's modal mass */
+        for (int i = 0; i < 2 * N; i++) Lr[i * nr + i] += m->mgir;
+    if (crane_cholesky(Lr, nr, dinv)) return -1;
+    crane_chol_solve2(Lr, dinv, nr, x + xo, y + xo);   /* z_r = Krr^-1 b_r */
+    if (!m->reduced) return 0;
+    crane_chol_solve2(Lr, dinv, nr, Y[0], Y[1]);       /* Y = Krr^-1 Krg */
+    crane_chol_solve2(Lr, dinv, nr, Y[2], Y[3]);
+    for (int i = 0; i < N; i++) {
+        G[0][0] += k->S[0][i] * k->S[0][i];
+        G[0][1] += k->S[0][i] * k->S[1][i];
+        G[1][1] += k->S[1][i] * k->S[1][i];
+    }
+    G[1][0] = G[0][1];
+    for (int a = 0; a < 4; a++)              /* S = Kgg - Kgr Krr^-1 Krg */
+        for (int b = 0; b <= a; b++) {
+            double s = K[a * nx + b];
+            for (int i = 0; i < nr; i++) s -= K[(ng + i) * nx + a] * Y[b][i];
+            S[a][b] = S[b][a] = s;
+        }
+    for (int a = 0; a < 4; a++) {            /* Z = mgir I + G S, G per bending plane */
+        const int p = a / 2 * 2, r = a % 2;
+        for (int b = 0; b < 4; b++)
+            Z[a * 4 + b] = G[r][0] * S[p][b] + G[r][1] * S[p + 1][b] + (a == b ? m->mgir : 0);
+    }
+    if (crane_lu_factor(Z, 4, piv)) return -1;
+    double *rhs[2] = {x, y};
+    for (int v = 0; v < 2; v++) {
+        double *b = rhs[v], *z = b + xo, c[4] = {0, 0, 0, 0}, t[4], u[4];
+        for (int i = 0; i < nr; i++) {       /* Kgr z_r */
+            const double *Ki = K + (ng + i) * nx;
+            for (int a = 0; a < 4; a++) c[a] += Ki[a] * z[i];
+        }
+        for (int i = 0; i < N; i++) {        /* b_g - T Kgr z_r */
+            b[i] -= k->S[0][i] * c[0] + k->S[1][i] * c[1];
+            b[N + i] -= k->S[0][i] * c[2] + k->S[1][i] * c[3];
+        }
+        at_trolleys(m, k, b, t);
+        crane_lu_apply(Z, 4, piv, t);
+        for (int a = 0; a < 4; a++) u[a] = S[a][0] * t[0] + S[a][1] * t[1] + S[a][2] * t[2] + S[a][3] * t[3];
+        for (int i = 0; i < N; i++) {
+            b[i] = (b[i] - k->S[0][i] * u[0] - k->S[1][i] * u[1]) / m->mgir;
+            b[N + i] = (b[N + i] - k->S[0][i] * u[2] - k->S[1][i] * u[3]) / m->mgir;
+        }
+        at_trolleys(m, k, b, t);             /* T^T x_g; x_r = z_r - Y T^T x_g */
+        for (int i = 0; i < nr; i++) z[i] -= Y[0][i] * t[0] + Y[1][i] * t[1] + Y[2][i] * t[2] + Y[3][i] * t[3];
+    }
+    return 0;
+}
+
+/* constraint Phi = |p2 - p1|^2 - d^2: gradient (in q, n entries), time derivative and the
+ * right-hand side of Phi_q q'' = rhs (the part of Phi'' not proportional to q'') */
+void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, double *Phi,
+                      double *Phid, double *rhs)
+{
+    double dp[3], dv[3], dg[3], Phix[MAXX];
     for (int i = 0; i < 3; i++) {
         dp[i] = k->p[1][i] - k->p[0][i];
         dv[i] = k->vp[1][i] - k->vp[0][i];
         dg[i] = k->gp[1][i] - k->gp[0][i];
     }
-    for (int c = 0; c < m->n; c++) {
+    for (int c = 0; c < m->nx; c++) {
         double s = 0;
         for (int i = 0; i < 3; i++) s += dp[i] * (k->Jp[1][i][c] - k->Jp[0][i][c]);
-        Phiq[c] = 2 * s;
+        Phix[c] = 2 * s;
     }
+    memset(Phiq, 0, (size_t)m->n * sizeof(double));
+    add_from_reduced(m, k, Phix, Phiq);
     const double pp = dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2];
     *Phi = pp - m->d * m->d;
     *Phid = 2 * (dp[0] * dv[0] + dp[1] * dv[1] + dp[2] * dv[2]);
@@ -235,22 +382,18 @@ void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, do
            - 2 * (dp[0] * dg[0] + dp[1] * dg[1] + dp[2] * dg[2]);
 }
 
-/* In-place Cholesky factor (lower triangle) of the n x n row-major matrix, with the
- * reciprocals of its diagonal in dinv; 0 on success. */
-
 /* accelerations of the DAE in index-1 form; lambda the multiplier */
 int crane_solve_accelerations(const crane_model *m, const double *pos, const double *vel,
                          const double *acc, const double *q, const double *qd,
                          double *qdd, double *lambda, crane_kin *k)
 {
     const int n = m->n;
-    double Mm[MAXN * MAXN], dinv[MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs;
+    double K[MAXX * MAXX], Phiq[MAXN], y[MAXN], Phi, Phid, rhs;
     crane_kinematics(m, pos, vel, acc, q, qd, k);
-    crane_assemble(m, k, acc, q, qd, Mm, qdd);
+    assemble_reduced(m, k, acc, q, qd, K, qdd);
     crane_constraint(m, k, Phiq, &Phi, &Phid, &rhs);
-    if (crane_cholesky(Mm, n, dinv)) return CRANE_SINGULAR_MASS;
     memcpy(y, Phiq, (size_t)n * sizeof(double));
-    crane_chol_solve2(Mm, dinv, n, qdd, y);
+    if (mass_solve(m, k, K, qdd, y)) return CRANE_SINGULAR_MASS;
     double s = 0, pz = 0;
     for (int c = 0; c < n; c++) { s += Phiq[c] * y[c]; pz += Phiq[c] * qdd[c]; }
     if (!(s > 0)) return CRANE_SINGULAR_CONSTRAINT;
@@ -277,15 +420,14 @@ int crane_project(const crane_model *m, const double *pos, const double *vel,
                    const double *acc, double *q, double *qd, crane_kin *k)
 {
     const int n = m->n;
-    double Mm[MAXN * MAXN], dinv[MAXN], f[MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs_c;
+    double K[MAXX * MAXX], f[MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs_c;
     for (int it = 0; it < 4; it++) {
         crane_kinematics(m, pos, vel, acc, q, qd, k);
         crane_constraint(m, k, Phiq, &Phi, &Phid, &rhs_c);
         if (fabs(Phi) <= 1e-15 * m->d * m->d && it > 0) break;
-        crane_assemble(m, k, acc, q, qd, Mm, f);
-        if (crane_cholesky(Mm, n, dinv)) return CRANE_SINGULAR_MASS;
+        assemble_reduced(m, k, acc, q, qd, K, f);
         memcpy(y, Phiq, (size_t)n * sizeof(double));
-        crane_chol_solve2(Mm, dinv, n, y, f);
+        if (mass_solve(m, k, K, y, f)) return CRANE_SINGULAR_MASS;
         double s = 0;
         for (int c = 0; c < n; c++) s += Phiq[c] * y[c];
         if (!(s > 0)) return CRANE_SINGULAR_CONSTRAINT;
@@ -298,4 +440,3 @@ int crane_project(const crane_model *m, const double *pos, const double *vel,
     if (fabs(Phi) > 1e-10 * m->d * m->d) return CRANE_PROJECTION;
     return CRANE_OK;
 }
-

@@ -1,11 +1,12 @@
-/* Dense linear algebra of the core: Cholesky for the mass matrix, LU with partial pivoting
- * for the Newton steps of the static solve, symmetric eigenvalues for the stiff method's
- * error weight. Row-major n x n matrices. */
+/* Dense linear algebra of the core: Cholesky for the mass matrix (its rope block, or all of
+ * it for N <= 2; equations.c) and its modes, LU with partial pivoting for the 4 x 4 girder
+ * system of the mass matrix's solve, the static solve's Newton steps and the stiff method's
+ * iteration matrices, symmetric eigenvalues for the modes. Row-major n x n matrices. */
 #include <float.h>
 #include <math.h>
 #include <string.h>
 
-#include "model.h"
+#include "linalg.h"
 
 /* In-place Cholesky factor (lower triangle) of the n x n row-major matrix, with the
  * reciprocals of its diagonal in dinv; 0 on success. */
@@ -28,7 +29,7 @@ int crane_cholesky(double *A, int n, double *dinv)
     return 0;
 }
 
-/* Solve L L^T x = b for two right-hand sides x, y at once (in place). */
+/* Solve L L^T x = b for two right-hand sides x, y at once (in place), L from crane_cholesky */
 void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, double *y)
 {
     for (int i = 0; i < n; i++) {
@@ -46,35 +47,54 @@ void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, do
     }
 }
 
-
-/* Solve A x = b in place (b becomes x) by LU with partial pivoting; A is overwritten.
- * Returns -1 if A is singular to working precision. */
-int crane_lu_solve(double *A, int n, double *b)
+/* In-place LU factor with partial pivoting of the n x n matrix A (its multipliers below the
+ * diagonal, whole rows swapped, piv[k] the row swapped with row k). Returns -1 if A is
+ * singular to working precision. */
+int crane_lu_factor(double *A, int n, int *piv)
 {
-    for (int j = 0; j < n; j++) {
-        int p = j;
-        for (int i = j + 1; i < n; i++)
-            if (fabs(A[i * n + j]) > fabs(A[p * n + j])) p = i;
-        if (!(fabs(A[p * n + j]) > 0)) return -1;
-        if (p != j) {
-            for (int c = 0; c < n; c++) {
-                const double t = A[j * n + c]; A[j * n + c] = A[p * n + c]; A[p * n + c] = t;
-            }
-            const double t = b[j]; b[j] = b[p]; b[p] = t;
-        }
-        const double inv = 1 / A[j * n + j];
-        for (int i = j + 1; i < n; i++) {
-            const double l = A[i * n + j] * inv;
-            if (l == 0) continue;
-            for (int c = j + 1; c < n; c++) A[i * n + c] -= l * A[j * n + c];
-            b[i] -= l * b[j];
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        double big = fabs(A[k * n + k]);
+        for (int i = k + 1; i < n; i++)
+            if (fabs(A[i * n + k]) > big) { big = fabs(A[i * n + k]); p = i; }
+        piv[k] = p;
+        if (!(big > 0)) return -1;
+        if (p != k)
+            for (int j = 0; j < n; j++) { double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t; }
+        const double inv = 1 / A[k * n + k];
+        for (int i = k + 1; i < n; i++) {
+            const double l = A[i * n + k] * inv;
+            A[i * n + k] = l;
+            if (l != 0)
+                for (int j = k + 1; j < n; j++) A[i * n + j] -= l * A[k * n + j];
         }
     }
+    return 0;
+}
+
+/* b <- A^-1 b with A factored by crane_lu_factor */
+void crane_lu_apply(const double *A, int n, const int *piv, double *b)
+{
+    for (int k = 0; k < n; k++) {   /* the factorization swapped whole rows: permute b first */
+        const int p = piv[k];
+        if (p != k) { double t = b[k]; b[k] = b[p]; b[p] = t; }
+    }
+    for (int k = 0; k < n; k++)
+        for (int i = k + 1; i < n; i++) b[i] -= A[i * n + k] * b[k];
     for (int i = n - 1; i >= 0; i--) {
         double s = b[i];
-        for (int c = i + 1; c < n; c++) s -= A[i * n + c] * b[c];
+        for (int j = i + 1; j < n; j++) s -= A[i * n + j] * b[j];
         b[i] = s / A[i * n + i];
     }
+}
+
+/* Solve A x = b in place (b becomes x) by LU with partial pivoting; A is overwritten.
+ * Returns -1 if A is singular to working precision or x is not finite. */
+int crane_lu_solve(double *A, int n, double *b)
+{
+    int piv[CRANE_LU_SOLVE_MAX];
+    if (n > CRANE_LU_SOLVE_MAX || crane_lu_factor(A, n, piv)) return -1;
+    crane_lu_apply(A, n, piv, b);
     for (int i = 0; i < n; i++)
         if (!isfinite(b[i])) return -1;
     return 0;

@@ -5,6 +5,9 @@
 
 int crane_cholesky(double *A, int n, double *dinv);
 void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, double *y);
+int crane_lu_factor(double *A, int n, int *piv);
+void crane_lu_apply(const double *A, int n, const int *piv, double *b);
+#define CRANE_LU_SOLVE_MAX 128   /* largest n of crane_lu_solve */
 int crane_lu_solve(double *A, int n, double *b);
 int crane_symmetric_eigen(double *A, int n, double *V, double *w);
 

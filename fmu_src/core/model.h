@@ -26,6 +26,8 @@
 #define MAXB (MAXM + 2)
 #define MAXN (4 * MAXM + 4)
 #define MAXY (2 * MAXN)
+/* the coordinates xi of the mass matrix (equations.c), at most */
+#define MAXX MAXN
 #define RADAU5_NMAX MAXY
 #include "radau5.h"
 #include "detmath.h"
@@ -47,6 +49,10 @@ typedef struct {
 struct crane_model {
     double par[CRANE_NPAR];      /* the parameters it was prepared from */
     int N, M, n, nb;
+    /* the coordinates xi of the mass matrix (equations.c): with reduced = 1 the girder's
+     * deflections under the trolleys (ng = 4) and q from index xoff = 2N on, else q itself
+     * (ng = 0, xoff = 0); nx of them, girder columns per rope gcols */
+    int reduced, ng, xoff, nx, gcols;
     double L, g, mp, d;
     double C[4];                 /* cargo inertia in the lug velocities (kg) */
     double mgir, mu;             /* girder modal mass mu L/2, mass per length */
@@ -127,22 +133,28 @@ struct crane_state {
 #define CRANE_STATE_EXPLICIT(m) \
     (offsetof(crane_state, dp.dense) + 8 * (size_t)(2 * (m)->n + 1) * sizeof(double))
 
-/* One column of a rope's Jacobian: dr(s)/dq_c = (kappa_c . f(s)) u_c, f the arc-length
- * basis. kappa_c is a unit vector of the basis (kind >= 0) or, for the swing angles,
- * lambda = (0, c_1..c_M, 1), the coefficients of s + u(s) (kind < 0). */
+/* One column of a rope's Jacobian in the reduced coordinates xi: dr(s)/dxi_c = (kappa_c .
+ * f(s)) u_c, f the arc-length basis. kappa_c is a unit vector of the basis (kind >= 0) or,
+ * for the swing angles, lambda = (0, c_1..c_M, 1), the coefficients of s + u(s) (kind < 0). */
 typedef struct {
     int gc, kind;
     double u[3];
 } crane_col;
 
+/* The kinematics at one state. The girder moves a rope only through its deflection under
+ * the trolley, w(X_r) = sum_i S_i(X_r) a_i (and v alike), so the rope's and the cargo's
+ * Jacobians are kept in the coordinates xi = E^T q (docs/model.md, "Mass matrix"): xi =
+ * (w(X_1), w(X_2), v(X_1), v(X_2), q's rope coordinates) where that is shorter than q
+ * (m->reduced), else q itself; S[r][i] = sin(i pi X_r / L). */
 typedef struct {
     crane_col col[2][2 * MAXM + MAXM + 2];
     int ncol[2];
+    double S[2][MAXM];           /* girder mode shapes under each trolley */
     double lam[2][MAXB];         /* coefficients of s + u(s) over the basis */
     double g[2][MAXB][3];        /* basis bias accelerations */
     double V[2][MAXB][3];        /* basis velocities */
     double P[2][MAXB][3];        /* basis positions */
-    double Jp[2][3][MAXN], gp[2][3], vp[2][3], p[2][3];
+    double Jp[2][3][MAXX], gp[2][3], vp[2][3], p[2][3];   /* lug: Jacobian in xi, bias, ... */
     double w[2], v[2];           /* girder deflection under each trolley */
 } crane_kin;
 
@@ -151,6 +163,7 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
                       const double *acc, const double *q, const double *qd, crane_kin *k);
 void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
                     const double *q, const double *qd, double *Mm, double *f);
+void crane_to_reduced(const crane_model *m, const crane_kin *k, const double *x, double *xi);
 void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, double *Phi,
                       double *Phid, double *rhs);
 int crane_solve_accelerations(const crane_model *m, const double *pos, const double *vel,

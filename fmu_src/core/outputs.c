@@ -13,22 +13,23 @@
 static double inextensible_tension(const crane_model *m, const crane_kin *k,
                                    const double *qdd, double lam, int r)
 {
-    const int n = m->n, as = m->M + 1;
+    const int as = m->M + 1;
     const crane_rope *rp = &m->rope[r];
     const double *e = k->P[r][as], *ed = k->V[r][as];
-    double T_lug = 0, cdd_e = 0, ed2 = 0;
+    double T_lug = 0, cdd_e = 0, ed2 = 0, xdd[MAXX];
+    crane_to_reduced(m, k, qdd, xdd);
     for (int i = 0; i < 3; i++) {
         double F = -(i == 2 ? 0.5 * m->mp * m->g : 0);
         for (int l = 0; l < 2; l++) {
             double pdd = k->gp[l][i];
-            for (int c = 0; c < n; c++) pdd += k->Jp[l][i][c] * qdd[c];
+            for (int c = 0; c < m->nx; c++) pdd += k->Jp[l][i][c] * xdd[c];
             F += m->C[2 * r + l] * pdd;
         }
         const double dp = k->p[1][i] - k->p[0][i];
         F += lam * (r == 1 ? 2 * dp : -2 * dp);   /* dPhi/dp_r */
         T_lug -= e[i] * F;                          /* the rope pulls the lug towards the trolley */
         double cdd = k->g[r][0][i];
-        for (int c = 0; c < 2 * m->N; c++) cdd += k->col[r][c].u[i] * qdd[k->col[r][c].gc];
+        for (int c = 0; c < m->gcols; c++) cdd += k->col[r][c].u[i] * xdd[k->col[r][c].gc];
         cdd_e += cdd * e[i];
         ed2 += ed[i] * ed[i];
     }

@@ -205,6 +205,13 @@ int crane_prepare(crane_model *m, const double *par, crane_message *msg)
     w.M = (int)par[CRANE_PAR_ROPE_MODES];
     w.n = 2 * w.N + 2 * w.M + 4;
     w.nb = w.M + 2;
+    /* the girder's modes reduced to its deflections under the trolleys where that makes the
+     * mass matrix's system smaller (equations.c) */
+    w.reduced = 2 * w.N > 4;
+    w.ng = w.reduced ? 4 : 0;
+    w.xoff = w.reduced ? 2 * w.N : 0;
+    w.nx = w.ng + w.n - w.xoff;
+    w.gcols = w.reduced ? 2 : 2 * w.N;
     w.L = par[CRANE_PAR_GIRDER_L];
     w.g = par[CRANE_PAR_G];
     w.mp = par[CRANE_PAR_CARGO_M];

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "detmath.h"
+#include "linalg.h"
 #include "radau5.h"
 
 /* x^y by crane_det_pow where it is defined (x > 0, finite), else the C library's (exact
@@ -62,44 +63,6 @@ void radau5_inputs_changed(radau5_state *s)
 }
 
 /* ------------------------------------------------------------------- linear algebra */
-
-static int lu_real(double *A, int n, int *piv)
-{
-    for (int k = 0; k < n; k++) {
-        int p = k;
-        double big = fabs(A[k * n + k]);
-        for (int i = k + 1; i < n; i++)
-            if (fabs(A[i * n + k]) > big) { big = fabs(A[i * n + k]); p = i; }
-        piv[k] = p;
-        if (!(big > 0)) return -1;
-        if (p != k)
-            for (int j = 0; j < n; j++) { double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t; }
-        const double inv = 1 / A[k * n + k];
-        for (int i = k + 1; i < n; i++) {
-            const double l = A[i * n + k] * inv;
-            A[i * n + k] = l;
-            if (l != 0)
-                for (int j = k + 1; j < n; j++) A[i * n + j] -= l * A[k * n + j];
-        }
-    }
-    return 0;
-}
-
-static void lu_real_solve(const double *A, int n, const int *piv, double *b)
-{
-    /* the factorization swapped whole rows (multipliers included): permute b first */
-    for (int k = 0; k < n; k++) {
-        const int p = piv[k];
-        if (p != k) { double t = b[k]; b[k] = b[p]; b[p] = t; }
-    }
-    for (int k = 0; k < n; k++)
-        for (int i = k + 1; i < n; i++) b[i] -= A[i * n + k] * b[k];
-    for (int i = n - 1; i >= 0; i--) {
-        double s = b[i];
-        for (int j = i + 1; j < n; j++) s -= A[i * n + j] * b[j];
-        b[i] = s / A[i * n + i];
-    }
-}
 
 /* complex LU with separate real and imaginary parts; pivot by |re| + |im| as radau5.f */
 static int lu_complex(double *Ar, double *Ai, int n, int *piv)
@@ -193,7 +156,7 @@ static int decompose(const radau5_problem *p, const radau5_state *s, iteration *
         it->Ecr[r * nr + r] += it->are;
         it->Eci[r * nr + r] += it->aim;
     }
-    if (lu_real(it->Er, nr, it->pr) || lu_complex(it->Ecr, it->Eci, nr, it->pc)) return -1;
+    if (crane_lu_factor(it->Er, nr, it->pr) || lu_complex(it->Ecr, it->Eci, nr, it->pc)) return -1;
     it->h = h;
     return 0;
 }
@@ -211,7 +174,7 @@ static void solve_real(const radau5_problem *p, const radau5_state *s, const ite
             b2[r] += sum / it->fac1;
         }
     }
-    lu_real_solve(it->Er, nr, it->pr, b2);
+    crane_lu_apply(it->Er, nr, it->pr, b2);
     if (m1)
         for (int c = 0; c < m1; c++) b[c] = (b[c] + b2[c]) / it->fac1;
 }

@@ -505,10 +505,13 @@ print("done")
 def test_the_process_survives_five_failed_initializations(unzipped):
     """What fmpy's simulate_fmu does on a bad parameter, five times in one process, then a
     normal exit. The standalone FMU survives it (test_standalone_fmu.py); pythonfmu's binary
-    does not (SIGSEGV): should a pythonfmu release fix it, this test says so."""
-    done = subprocess.run([sys.executable, "-c", REPEATED, str(unzipped)], capture_output=True,
-                          text=True, timeout=120)
-    assert done.returncode == 0 and "done" in done.stdout
+    does not (SIGSEGV): should a pythonfmu release fix it, this test says so. The crash does
+    not come every time (3 runs in 4 here): the process is run up to five times, and only a
+    release that survives all five passes."""
+    for _ in range(5):
+        done = subprocess.run([sys.executable, "-c", REPEATED, str(unzipped)], capture_output=True,
+                              text=True, timeout=120)
+        assert done.returncode == 0 and "done" in done.stdout
 
 
 def test_the_standalone_fmu_survives_five_failed_initializations(standalone_fmu, tmp_path):

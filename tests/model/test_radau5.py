@@ -1,4 +1,4 @@
-"""The stiff integrator (fmu_src/crane/native/radau5.c) on problems with known solutions,
+"""The stiff integrator (fmu_src/core/radau5.c) on problems with known solutions,
 through the small C harness tests/radau5/problems.c (compiled here with zig and the core's flags).
 
 - a system of 20 undamped oscillators with the modes of a fixed-fixed spring chain and
@@ -26,7 +26,7 @@ D = ctypes.POINTER(ctypes.c_double)
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
     out = tmp_path_factory.mktemp("radau5") / "problems.so"
-    toolchain.compile_shared(native_build.host_target(), [HARNESS, HERE / "radau5.c", HERE / "detmath.c"], [HERE], out,
+    toolchain.compile_shared(native_build.host_target(), [HARNESS, HERE / "radau5.c", HERE / "detmath.c", HERE / "linalg.c"], [HERE], out,
                              native_build.CFLAGS_PORTABLE)
     lib = ctypes.CDLL(str(out))
     lib.setup.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_double, ctypes.c_double,
