@@ -1,6 +1,6 @@
 /* Steps the crane's C core directly (crane.h, no FMI layer) over a run and reports its
  * counters and wall time: the driver of the callgrind measurements of the per-step
- * overhead (README, "Speed", for the commands). Usage:
+ * overhead and of benchmarks/bench_instructions.py (docs/performance.md). Usage:
  *   core_steps DT T_END INPUTS [name=value ...]
  * DT communication step (s), T_END run length (s), INPUTS "held" (the paper's girder
  * travel: accelerations piecewise constant, corners on the 10-ms grid), "changing" (the
