@@ -343,7 +343,7 @@ def rel_vector(K, R):
     return float(np.max(np.abs(K - R) / scale))
 
 
-CASES = [(0, 0), (1, 0), (0, 1), (0, 2), (1, 1), (2, 1), (2, 2)]
+CASES = [(0, 0), (1, 0), (0, 1), (0, 2), (1, 1), (2, 1), (2, 2), (3, 1), (4, 2), (7, 3)]
 IDS = [f"N{n}M{m}" for n, m in CASES]
 N_STATES = 8
 REPORT = {}
