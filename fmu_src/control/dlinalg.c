@@ -38,25 +38,7 @@ void dl_transpose(int m, int n, const double *a, double *b)
 
 int dl_lu(int n, double *a, int *piv)
 {
-    for (int k = 0; k < n; k++) {
-        int p = k;
-        for (int i = k + 1; i < n; i++)
-            if (fabs(a[i * n + k]) > fabs(a[p * n + k])) p = i;
-        piv[k] = p;
-        if (a[p * n + k] == 0.0 || !isfinite(a[p * n + k])) return -1;
-        if (p != k)
-            for (int j = 0; j < n; j++) {
-                const double t = a[k * n + j];
-                a[k * n + j] = a[p * n + j];
-                a[p * n + j] = t;
-            }
-        for (int i = k + 1; i < n; i++) {
-            const double f = a[i * n + k] / a[k * n + k];
-            a[i * n + k] = f;
-            for (int j = k + 1; j < n; j++) a[i * n + j] -= f * a[k * n + j];
-        }
-    }
-    return 0;
+    return crane_lu_factor(a, n, piv);   /* the core's (linalg.c) */
 }
 
 void dl_lu_solve(int n, const double *lu, const int *piv, double *b, int nrhs)
@@ -100,19 +82,16 @@ int dl_solve(int n, const double *a, const double *b, int nrhs, double *x)
 
 int dl_cholesky(int n, const double *a, double *l)
 {
-    memset(l, 0, sizeof(double) * (size_t)n * n);
-    for (int j = 0; j < n; j++) {
-        double d = a[j * n + j];
-        for (int k = 0; k < j; k++) d -= l[j * n + k] * l[j * n + k];
-        if (!(d > 0.0)) return -1;
-        l[j * n + j] = sqrt(d);
-        for (int i = j + 1; i < n; i++) {
-            double s = a[i * n + j];
-            for (int k = 0; k < j; k++) s -= l[i * n + k] * l[j * n + k];
-            l[i * n + j] = s / l[j * n + j];
-        }
+    double *dinv = malloc(sizeof(double) * (size_t)(n ? n : 1));
+    if (!dinv) return -1;
+    memcpy(l, a, sizeof(double) * (size_t)n * n);
+    const int status = crane_cholesky(l, n, dinv);   /* the core's (linalg.c) */
+    for (int i = 0; i < n; i++) {
+        if (status == 0) l[i * n + i] = 1.0 / dinv[i];
+        for (int j = i + 1; j < n; j++) l[i * n + j] = 0.0;
     }
-    return 0;
+    free(dinv);
+    return status;
 }
 
 /* the sign that makes the largest-magnitude entry (the first of equal ones) of column j of

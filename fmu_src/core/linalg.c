@@ -48,8 +48,9 @@ void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, do
 }
 
 /* In-place LU factor with partial pivoting of the n x n matrix A (its multipliers below the
- * diagonal, whole rows swapped, piv[k] the row swapped with row k). Returns -1 if A is
- * singular to working precision. */
+ * diagonal, whole rows swapped, piv[k] the row swapped with row k; the first of equally
+ * large pivots). Returns -1 if A is singular to working precision or a pivot is not
+ * finite. */
 int crane_lu_factor(double *A, int n, int *piv)
 {
     for (int k = 0; k < n; k++) {
@@ -58,7 +59,7 @@ int crane_lu_factor(double *A, int n, int *piv)
         for (int i = k + 1; i < n; i++)
             if (fabs(A[i * n + k]) > big) { big = fabs(A[i * n + k]); p = i; }
         piv[k] = p;
-        if (!(big > 0)) return -1;
+        if (!(big > 0) || isinf(big)) return -1;
         if (p != k)
             for (int j = 0; j < n; j++) { double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t; }
         const double inv = 1 / A[k * n + k];
