@@ -256,8 +256,7 @@ static void assemble_reduced(const crane_model *m, const crane_kin *k, const dou
 
 /* The mass matrix M (n x n, row-major: its lower triangle, which is all the Cholesky factor
  * reads; the upper stays zero, crane_equations mirrors it) and the generalized force f, for
- * the statics, the modes and the tests; the integration solves with M in reduced form
- * (crane_mass_solve). */
+ * the statics, the modes and the tests; the integration never forms it (mass_solve). */
 void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
                     const double *q, const double *qd, double *Mm, double *f)
 {
@@ -296,7 +295,8 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
  * x_r = Krr^-1 (b_r - Krg T^T x_g), leaves (mgir I + T S T^T) x_g = b_g - T Kgr Krr^-1 b_r
  * with S = Kgg - Kgr Krr^-1 Krg (4 x 4) and T the mode shapes at the trolleys, which
  * Woodbury's identity solves with the 4 x 4 matrix mgir I + G S, G = T^T T: a factor of the
- * ropes' size and one of 4, whatever the number of girder modes. 0, or -1 if M is singular. */
+ * ropes' size and one of 4, whatever the number of girder modes. Without the reduction
+ * (N <= 2: xi = q), a Cholesky factor of M itself. 0, or -1 if M is singular. */
 static int mass_solve(const crane_model *m, const crane_kin *k, const double *K, double *x,
                       double *y)
 {
