@@ -41,27 +41,17 @@ int dl_lu(int n, double *a, int *piv)
     return crane_lu_factor(a, n, piv);   /* the core's (linalg.c) */
 }
 
-void dl_lu_solve(int n, const double *lu, const int *piv, double *b, int nrhs)
+int dl_lu_solve(int n, const double *lu, const int *piv, double *b, int nrhs)
 {
-    for (int k = 0; k < n; k++)
-        if (piv[k] != k)
-            for (int j = 0; j < nrhs; j++) {
-                const double t = b[k * nrhs + j];
-                b[k * nrhs + j] = b[piv[k] * nrhs + j];
-                b[piv[k] * nrhs + j] = t;
-            }
-    for (int j = 0; j < nrhs; j++) {
-        for (int i = 0; i < n; i++) {
-            double sum = b[i * nrhs + j];
-            for (int l = 0; l < i; l++) sum -= lu[i * n + l] * b[l * nrhs + j];
-            b[i * nrhs + j] = sum;
-        }
-        for (int i = n - 1; i >= 0; i--) {
-            double sum = b[i * nrhs + j];
-            for (int l = i + 1; l < n; l++) sum -= lu[i * n + l] * b[l * nrhs + j];
-            b[i * nrhs + j] = sum / lu[i * n + i];
-        }
+    double *col = malloc(sizeof(double) * (size_t)(n ? n : 1));
+    if (!col) return -1;
+    for (int j = 0; j < nrhs; j++) {            /* column by column, by the core's solve */
+        for (int i = 0; i < n; i++) col[i] = b[i * nrhs + j];
+        crane_lu_apply(lu, n, piv, col);
+        for (int i = 0; i < n; i++) b[i * nrhs + j] = col[i];
     }
+    free(col);
+    return 0;
 }
 
 int dl_solve(int n, const double *a, const double *b, int nrhs, double *x)
@@ -73,7 +63,7 @@ int dl_solve(int n, const double *a, const double *b, int nrhs, double *x)
         memcpy(lu, a, sizeof(double) * (size_t)n * n);
         memmove(x, b, sizeof(double) * (size_t)n * nrhs);
         status = dl_lu(n, lu, piv);
-        if (status == 0) dl_lu_solve(n, lu, piv, x, nrhs);
+        if (status == 0) status = dl_lu_solve(n, lu, piv, x, nrhs);
     }
     free(lu);
     free(piv);
@@ -352,9 +342,9 @@ int dl_dare(int n, int m, const double *a, const double *b, const double *q, con
         for (int i = 0; i < n; i++) lu[i * n + i] += 1.0;
         if (dl_lu(n, lu, piv) != 0) goto done;
         memcpy(y1, ak, sizeof(double) * nn);
-        dl_lu_solve(n, lu, piv, y1, n);           /* (I + g h)^-1 a_k */
+        if (dl_lu_solve(n, lu, piv, y1, n) != 0) goto done;   /* (I + g h)^-1 a_k */
         memcpy(y2, g, sizeof(double) * nn);
-        dl_lu_solve(n, lu, piv, y2, n);           /* (I + g h)^-1 g */
+        if (dl_lu_solve(n, lu, piv, y2, n) != 0) goto done;   /* (I + g h)^-1 g */
         /* h += a_k^T h y1 */
         dl_mul(n, n, n, h, y1, t1);
         dl_tmul(n, n, n, ak, t1, t2);

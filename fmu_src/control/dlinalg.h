@@ -12,8 +12,9 @@ void dl_tmul(int m, int k, int n, const double *a, const double *b, double *c);
 void dl_transpose(int m, int n, const double *a, double *b);
 /* LU with partial pivoting in place (the first largest pivot); 0, or -1 if singular */
 int dl_lu(int n, double *a, int *piv);
-/* solve (LU from dl_lu) x = b for nrhs columns of b (n x nrhs), in place */
-void dl_lu_solve(int n, const double *lu, const int *piv, double *b, int nrhs);
+/* solve (LU from dl_lu) x = b for nrhs columns of b (n x nrhs), in place; 0, or -1 (out
+ * of memory) */
+int dl_lu_solve(int n, const double *lu, const int *piv, double *b, int nrhs);
 /* x (n x nrhs) = a^-1 b; a is not changed; 0 or -1 (singular) */
 int dl_solve(int n, const double *a, const double *b, int nrhs, double *x);
 /* Cholesky a = l l^T (l lower, the upper part zeroed); 0 or -1 (not positive definite) */
