@@ -107,6 +107,20 @@ static int check_step(const crane_model *m, const crane_state *s, double t_end,
     return CRANE_OK;
 }
 
+/* dst <- the bytes of src the state's method uses: for the explicit method everything
+ * before the stiff method's part and of the dense output this crane's rows; for the stiff
+ * method all but the unused rest of its Jacobian array (sized for the largest crane) */
+static void copy_used(const crane_model *m, crane_state *dst, const crane_state *src)
+{
+    if (src->method != CRANE_STIFF) {
+        memcpy(dst, src, CRANE_STATE_EXPLICIT(m));
+        return;
+    }
+    const size_t jac = offsetof(crane_state, r5.jac), rest = offsetof(crane_state, r5.naccept);
+    memcpy(dst, src, jac + (size_t)m->n * 2 * m->n * sizeof(double));   /* rows m1..n-1 */
+    memcpy((char *)dst + rest, (const char *)src + rest, sizeof *src - rest);
+}
+
 int crane_step(const crane_model *m, crane_state *s, double t_end, const double *acc,
                double *out, crane_message *msg)
 {
@@ -116,9 +130,8 @@ int crane_step(const crane_model *m, crane_state *s, double t_end, const double 
     /* the state is advanced in place; on failure it is put back from this copy of the
      * bytes the method uses (one copy per step, not two: a step seldom fails) */
     const int stiff = s->method == CRANE_STIFF;
-    const size_t used = stiff ? sizeof *s : CRANE_STATE_EXPLICIT(m);
     crane_state before;
-    memcpy(&before, s, used);
+    copy_used(m, &before, s);
     status = stiff ? crane_radau5_advance(m, s, t_end, acc) : crane_dop853_advance(m, s, t_end, acc);
     if (status == CRANE_TOO_MANY_STEPS) {
         status = crane_too_many_steps(m, s, t_end, msg);   /* at the step size reached */
@@ -132,7 +145,7 @@ int crane_step(const crane_model *m, crane_state *s, double t_end, const double 
             && !(status = crane_check_range_step(m, s, tmp, msg)))
             memcpy(out, tmp, sizeof tmp);
     }
-    if (status) memcpy(s, &before, used);
+    if (status) copy_used(m, s, &before);
     return status;
 }
 
