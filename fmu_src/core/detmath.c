@@ -69,10 +69,6 @@ static double kernel_cos(double x, double y)
     return w + (((1 - w) - hz) + (z * r - x * y));
 }
 
-/* x = n pi/2 + (y0 + y1), |y0 + y1| <= pi/4 (about), n mod 4 returned: fdlibm's
- * e_rem_pio2.c for medium arguments, pi/2 in parts of 33 bits so that n times a part is
- * exact for |n| < 2^20, a second and third part only where the first cancelled that many
- * bits of x (the subtraction before is then exact) */
 /* the biased exponent of x (0 for zero and subnormals), as fdlibm reads it from the high
  * word: exact and cheaper than frexp */
 static int exponent_of(double x)
@@ -82,6 +78,10 @@ static int exponent_of(double x)
     return (int)((bits >> 52) & 0x7ff);
 }
 
+/* x = n pi/2 + (y0 + y1), |y0 + y1| <= pi/4 (about), n mod 4 returned: fdlibm's
+ * e_rem_pio2.c for medium arguments, pi/2 in parts of 33 bits so that n times a part is
+ * exact for |n| < 2^20, a second and third part only where the first cancelled that many
+ * bits of x (the subtraction before is then exact) */
 static int reduce(double x, double *y0, double *y1)
 {
     static const double INV_PIO2 = 6.36619772367581382433e-01,

@@ -1,5 +1,6 @@
 /* Dense linear algebra of the C code (linalg.c): row-major n x n matrices, no BLAS, the
- * same bits everywhere. The core's, and the controller's eigensolver (dlinalg.c). */
+ * same bits everywhere. The core's, and the controller's LU, Cholesky factor and
+ * eigensolver (dlinalg.c adapts them). */
 #ifndef CRANE_LINALG_H
 #define CRANE_LINALG_H
 

@@ -9,15 +9,15 @@
 /* Tension at the trolley of an inextensible rope (M = 0), which no coordinate carries: the
  * force the cargo exerts on the lug (its equations in the lug positions: sum_l C_rl p_l'' =
  * F_rope + m_p g/2 e_z - lambda dPhi/dp_r), plus the rope's own weight and axial inertia,
- * T(0) = T(l) + mu_r int (g e_z - r'') . e ds with r'' . e = c'' . e - s |e'|^2. */
+ * T(0) = T(l) + mu_r int (g e_z - r'') . e ds with r'' . e = c'' . e - s |e'|^2.
+ * xdd: the accelerations in the kinematics' coordinates xi (model.h). */
 static double inextensible_tension(const crane_model *m, const crane_kin *k,
-                                   const double *qdd, double lam, int r)
+                                   const double *xdd, double lam, int r)
 {
     const int as = m->M + 1;
     const crane_rope *rp = &m->rope[r];
     const double *e = k->P[r][as], *ed = k->V[r][as];
-    double T_lug = 0, cdd_e = 0, ed2 = 0, xdd[MAXX];
-    crane_to_reduced(m, k, qdd, xdd);
+    double T_lug = 0, cdd_e = 0, ed2 = 0;
     for (int i = 0; i < 3; i++) {
         double F = -(i == 2 ? 0.5 * m->mp * m->g : 0);
         for (int l = 0; l < 2; l++) {
@@ -45,6 +45,8 @@ static void rope_outputs(const crane_model *m, const crane_state *s, const crane
     static const int TENSION[2] = {CRANE_OUT_ROPE1_TENSION, CRANE_OUT_ROPE2_TENSION};
     const int N = m->N, M = m->M, n = m->n;
     const double *q = s->y, *qd = s->y + n;
+    double xdd[MAXX];
+    if (M == 0 && status == CRANE_OK) crane_to_reduced(m, k, qdd, xdd);
     for (int r = 0; r < 2; r++) {
         const crane_rope *rp = &m->rope[r];
         const int off = 2 * N + r * M;
@@ -53,7 +55,7 @@ static void rope_outputs(const crane_model *m, const crane_state *s, const crane
             stretch += rp->fend[1 + j] * q[off + j];
             tension += rp->EAdphi0[j] * (q[off + j] + rp->tau * qd[off + j]);
         }
-        if (M == 0) tension = status == CRANE_OK ? inextensible_tension(m, k, qdd, lam, r) : NAN;
+        if (M == 0) tension = status == CRANE_OK ? inextensible_tension(m, k, xdd, lam, r) : NAN;
         out[STRETCH[r]] = stretch;
         out[TENSION[r]] = tension;
     }

@@ -319,9 +319,10 @@ static int velocity_weight(const crane_model *m, const double *L, const double *
 }
 
 /* modes.dampAbove (README, "Options that change the model"): a damping ratio of 1 added to
- * every mode above the frequency, D = M Phi_f diag(2 omega_k) Phi_f^T M = (L V_f) diag(2 omega_k) (L V_f)^T over
- * the fast modes f, so that they follow their static deflection instead of ringing; the
- * other modes keep their own damping (D Phi_k = 0 for them at the undeformed state). */
+ * every mode above the frequency, D = M Phi_f diag(2 omega_k) Phi_f^T M
+ * = (L V_f) diag(2 omega_k) (L V_f)^T over the fast modes f, so that they follow their
+ * static deflection instead of ringing; the other modes keep their own damping (D Phi_k = 0
+ * for them at the undeformed state). */
 static void mode_damping(crane_model *m, const double *L, const double *V, const double *w2)
 {
     const int n = m->n;

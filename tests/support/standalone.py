@@ -36,20 +36,21 @@ GIRDER_TRAVEL = ((0, (A_BASE, 0.0, 0.0)), (15000, (0.0, 0.0, 0.0)), (45000, (-A_
 MIXED = ((0, (A_BASE, 0.01, 0.02)), (10000, (A_BASE, -0.01, -0.02)), (15000, (0.0, -0.01, -0.02)),
          (20000, (0.0, 0.0, 0.0)), (45000, (-A_BASE, 0.0, 0.0)))
 
-# The three crane variants of the verification (FMU parameter names).
+# the validation's stiff girder and ropes (EI = 4.5e5 N m2, EA = 2.8e5 N)
+STIFF = {"girder.EIw": 4.5e5, "girder.EIv": 4.5e5, "rope1.EA": 2.8e5, "rope2.EA": 2.8e5}
+
+# The crane variants of the verification (FMU parameter names).
 VARIANTS = {
     # the paper's baseline crane, girder travel, from equilibrium
     "baseline": ({}, GIRDER_TRAVEL),
-    # the validation's stiff crane (EI = 4.5e5 N m2, EA = 2.8e5 N), its fast modes
-    "stiff": ({"girder.EIw": 4.5e5, "girder.EIv": 4.5e5, "rope1.EA": 2.8e5, "rope2.EA": 2.8e5,
-               "init.thetaX1": 0.05, "init.thetaX2": 0.05}, GIRDER_TRAVEL),
+    # the validation's stiff crane, its fast modes
+    "stiff": ({**STIFF, "init.thetaX1": 0.05, "init.thetaX2": 0.05}, GIRDER_TRAVEL),
     # unequal ropes, trolleys and initial angles, undeformed start, more modes, damping
     "asymmetric": ({"rope1.l": 3.0, "rope2.l": 4.0, "rope1.EA": 1.4e3, "trolley1.m": 0.3,
                     "trolley1.x0": 3.5, "init.thetaY1": 0.03, "init.equilibrium": False,
                     "girder.modes": 4, "rope.modes": 2, "girder.zeta": 0.01}, MIXED),
     # the option that changes the model (modes.dampAbove), on the stiff crane with rope modes
-    "damped modes": ({"girder.EIw": 4.5e5, "girder.EIv": 4.5e5, "rope1.EA": 2.8e5, "rope2.EA": 2.8e5,
-                      "rope.modes": 2, "modes.dampAbove": 5.0}, MIXED),
+    "damped modes": ({**STIFF, "rope.modes": 2, "modes.dampAbove": 5.0}, MIXED),
 }
 
 
