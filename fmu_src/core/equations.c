@@ -144,16 +144,96 @@ static void add_from_reduced(const crane_model *m, const crane_kin *k, const dou
     for (int c = ng; c < m->nx; c++) x[c + xo] += xi[c];
 }
 
+/* Rope r's part of K and of the forces fx on xi (and of f: its elasticity). The cargo's
+ * share of lug r is in Wc and wgc; its coupling to the other lug's acceleration bias is
+ * C_12 fend_a gp_other, added to the bias of each basis function. */
+static void assemble_rope(const crane_model *m, const crane_kin *k, int r, const double *q,
+                          const double *qd, double *K, double *fx, double *f)
+{
+    const int M = m->M, nb = m->nb, nx = m->nx;
+    const crane_rope *rp = &m->rope[r];
+    const crane_col *col = k->col[r];
+    const int nc = k->ncol[r];
+    const double *lam = k->lam[r], *go = k->gp[1 - r], c12 = m->C[1];
+    double Wlam[MAXB], lWl = 0, Wg[MAXB][3], lamWg[3] = {0, 0, 0};
+    for (int a = 0; a < nb; a++) {
+        double s = 0;
+        for (int b = 0; b < nb; b++) s += rp->Wc[a * MAXB + b] * lam[b];
+        Wlam[a] = s;
+        lWl += lam[a] * s;
+    }
+    /* Wg_a = sum_b Wc_ab g_b + C_12 fend_a gp_other - g wgc_a e_z: inertia bias minus
+     * gravity, per basis function */
+    for (int a = 0; a < nb; a++) {
+        const double *Wa = rp->Wc + a * MAXB;
+        double s0 = 0, s1 = 0, s2 = 0;
+        for (int b = 0; b < nb; b++) {
+            s0 += Wa[b] * k->g[r][b][0];
+            s1 += Wa[b] * k->g[r][b][1];
+            s2 += Wa[b] * k->g[r][b][2];
+        }
+        const double cf = c12 * rp->fend[a];
+        Wg[a][0] = s0 + cf * go[0];
+        Wg[a][1] = s1 + cf * go[1];
+        Wg[a][2] = s2 + cf * go[2] - m->g * rp->wgc[a];
+        for (int i = 0; i < 3; i++) lamWg[i] += lam[a] * Wg[a][i];
+    }
+    for (int c = 0; c < nc; c++) {
+        const crane_col *A = &col[c];
+        const double *Wg_c = A->kind >= 0 ? Wg[A->kind] : lamWg;
+        fx[A->gc] -= A->u[0] * Wg_c[0] + A->u[1] * Wg_c[1] + A->u[2] * Wg_c[2];
+        for (int c2 = c; c2 < nc; c2++) {
+            const crane_col *B = &col[c2];
+            double kWk;
+            if (A->kind >= 0)
+                kWk = B->kind >= 0 ? rp->Wc[A->kind * MAXB + B->kind] : Wlam[A->kind];
+            else
+                kWk = B->kind >= 0 ? Wlam[B->kind] : lWl;
+            if (kWk == 0) continue;
+            const double uu = A->u[0] * B->u[0] + A->u[1] * B->u[1] + A->u[2] * B->u[2];
+            K[B->gc * nx + A->gc] += kWk * uu;   /* lower triangle: B->gc >= A->gc */
+        }
+    }
+    /* rope elasticity: static tension, stiffness, Kelvin-Voigt damping */
+    const int off = 2 * m->N + r * M;
+    for (int j = 0; j < M; j++) {
+        double s = rp->F[j];
+        for (int i = 0; i < M; i++)
+            s += rp->K[j * MAXM + i] * (q[off + i] + rp->tau * qd[off + i]);
+        f[off + j] -= s;
+    }
+}
+
+/* The cargo's coupling of the two lugs: C_12 (Jp_1^T Jp_2 + Jp_2^T Jp_1) over the columns of
+ * rope 1 and rope 2, into K's lower triangle. Their columns are disjoint where the girder is
+ * reduced; else they share the girder's, whose diagonal takes both terms. */
+static void assemble_lug_coupling(const crane_model *m, const crane_kin *k, double *K)
+{
+    const int nx = m->nx;
+    const double c12 = m->C[1];
+    for (int c = 0; c < k->ncol[0]; c++) {
+        const int a = k->col[0][c].gc;
+        const double j0 = k->Jp[0][0][a], j1 = k->Jp[0][1][a], j2 = k->Jp[0][2][a];
+        for (int c2 = 0; c2 < k->ncol[1]; c2++) {
+            const int b = k->col[1][c2].gc;
+            const double v = c12 * (j0 * k->Jp[1][0][b] + j1 * k->Jp[1][1][b] + j2 * k->Jp[1][2][b]);
+            if (a > b) K[a * nx + b] += v;
+            else K[b * nx + a] += a == b ? 2 * v : v;
+        }
+    }
+}
+
 /* The mass matrix is M = diag(mgir I, 0) + E K E^T: the girder's own modal mass and K, the
  * mass of trolleys, ropes and cargo in the reduced coordinates xi (nx x nx, row-major, its
  * lower triangle; docs/model.md, "Mass matrix"); f the generalized force in q,
  * f = Q_gravity - bias - dU/dq - damping.
- * Rope r contributes sum over its columns c, c' of (kappa_c W kappa_c') (u_c . u_c'):
- * W the Gram of the basis, mass-weighted, with the trolley in W[0][0]. */
+ * Rope r contributes sum over its columns c, c' of (kappa_c Wc kappa_c') (u_c . u_c'):
+ * Wc the Gram of the basis, mass-weighted, with the trolley in Wc[0][0] and the cargo's
+ * share of its own lug (prepare.c). The cargo's coupling of the two lugs adds C_12 Jp_1^T Jp_2. */
 static void assemble_reduced(const crane_model *m, const crane_kin *k, const double *acc,
                              const double *q, const double *qd, double *K, double *f)
 {
-    const int N = m->N, M = m->M, n = m->n, nb = m->nb, nx = m->nx;
+    const int N = m->N, n = m->n, nx = m->nx;
     double fx[MAXX];             /* the forces on xi */
     memset(K, 0, (size_t)nx * nx * sizeof(double));
     memset(f, 0, (size_t)n * sizeof(double));
@@ -168,89 +248,8 @@ static void assemble_reduced(const crane_model *m, const crane_kin *k, const dou
             for (int j = 0; j < n; j++) s += m->dmode[i * n + j] * qd[j];
             f[i] -= s;
         }
-    for (int r = 0; r < 2; r++) {
-        const crane_rope *rp = &m->rope[r];
-        const crane_col *col = k->col[r];
-        const int nc = k->ncol[r];
-        const double *lam = k->lam[r];
-        double Wlam[MAXB], lWl = 0, Wg[MAXB][3], lamWg[3] = {0, 0, 0};
-        for (int a = 0; a < nb; a++) {
-            double s = 0;
-            for (int b = 0; b < nb; b++) s += rp->W[a * MAXB + b] * lam[b];
-            Wlam[a] = s;
-            lWl += lam[a] * s;
-        }
-        /* Wg_a = sum_b W_ab g_b - g wg_a e_z: inertia bias minus gravity, per basis function */
-        for (int a = 0; a < nb; a++) {
-            for (int i = 0; i < 3; i++) {
-                double s = 0;
-                for (int b = 0; b < nb; b++) s += rp->W[a * MAXB + b] * k->g[r][b][i];
-                Wg[a][i] = s;
-            }
-            Wg[a][2] -= m->g * rp->wg[a];
-            for (int i = 0; i < 3; i++) lamWg[i] += lam[a] * Wg[a][i];
-        }
-        for (int c = 0; c < nc; c++) {
-            const crane_col *A = &col[c];
-            const double *Wg_c = A->kind >= 0 ? Wg[A->kind] : lamWg;
-            fx[A->gc] -= A->u[0] * Wg_c[0] + A->u[1] * Wg_c[1] + A->u[2] * Wg_c[2];
-            for (int c2 = c; c2 < nc; c2++) {
-                const crane_col *B = &col[c2];
-                double kWk;
-                if (A->kind >= 0)
-                    kWk = B->kind >= 0 ? rp->W[A->kind * MAXB + B->kind] : Wlam[A->kind];
-                else
-                    kWk = B->kind >= 0 ? Wlam[B->kind] : lWl;
-                if (kWk == 0) continue;
-                const double uu = A->u[0] * B->u[0] + A->u[1] * B->u[1] + A->u[2] * B->u[2];
-                K[B->gc * nx + A->gc] += kWk * uu;   /* lower triangle: B->gc >= A->gc */
-            }
-        }
-        /* rope elasticity: static tension, stiffness, Kelvin-Voigt damping */
-        const int off = 2 * N + r * M;
-        for (int j = 0; j < M; j++) {
-            double s = rp->F[j];
-            for (int i = 0; i < M; i++)
-                s += rp->K[j * MAXM + i] * (q[off + i] + rp->tau * qd[off + i]);
-            f[off + j] -= s;
-        }
-    }
-    /* cargo: C = [[A, B], [B, A]], so sum_kl C_kl Jp_k^T Jp_l =
-     * (A + B)/2 Js^T Js + (A - B)/2 Jd^T Jd with Js = Jp_1 + Jp_2, Jd = Jp_2 - Jp_1 */
-    const double cs = 0.5 * (m->C[0] + m->C[1]), cd = 0.5 * (m->C[0] - m->C[1]);
-    double Js[3][MAXX], Jd[3][MAXX], gs[3], gd[3];
-    int nz[MAXX], nnz = 0;
-    for (int i = 0; i < 3; i++) {
-        gs[i] = k->gp[0][i] + k->gp[1][i];
-        gd[i] = k->gp[1][i] - k->gp[0][i];
-    }
-    for (int c = 0; c < nx; c++) {
-        int any = 0;
-        for (int i = 0; i < 3; i++) {
-            Js[i][c] = k->Jp[0][i][c] + k->Jp[1][i][c];
-            Jd[i][c] = k->Jp[1][i][c] - k->Jp[0][i][c];
-            any |= Js[i][c] != 0 || Jd[i][c] != 0;
-        }
-        if (any) nz[nnz++] = c;
-    }
-    for (int a = 0; a < nnz; a++) {
-        const int c = nz[a];
-        fx[c] -= cs * (Js[0][c] * gs[0] + Js[1][c] * gs[1] + Js[2][c] * gs[2])
-                 + cd * (Jd[0][c] * gd[0] + Jd[1][c] * gd[1] + Jd[2][c] * gd[2])
-                 - 0.5 * m->mp * m->g * Js[2][c];
-    }
-    /* row by row, so that each row's entries are contiguous */
-    for (int b = 0; b < nnz; b++) {
-        const int c2 = nz[b];
-        double *row = K + c2 * nx;
-        const double s0 = Js[0][c2], s1 = Js[1][c2], s2 = Js[2][c2];
-        const double d0 = Jd[0][c2], d1 = Jd[1][c2], d2 = Jd[2][c2];
-        for (int a = 0; a <= b; a++) {
-            const int c = nz[a];
-            row[c] += cs * (Js[0][c] * s0 + Js[1][c] * s1 + Js[2][c] * s2)
-                      + cd * (Jd[0][c] * d0 + Jd[1][c] * d1 + Jd[2][c] * d2);
-        }
-    }
+    for (int r = 0; r < 2; r++) assemble_rope(m, k, r, q, qd, K, fx, f);
+    assemble_lug_coupling(m, k, K);
     add_from_reduced(m, k, fx, f);
 }
 
@@ -289,42 +288,24 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
     for (int i = 0; i < 2 * N; i++) Mm[i * n + i] += m->mgir;
 }
 
-/* x <- M^-1 x and y <- M^-1 y, M = diag(mgir I, 0) + E K E^T (K from assemble_reduced, its
- * lower triangle), by blocks (docs/model.md, "Mass matrix"): K = [[Kgg, Kgr], [Krg, Krr]]
- * over xi's girder part (4) and the rope coordinates. Eliminating the rope coordinates,
- * x_r = Krr^-1 (b_r - Krg T^T x_g), leaves (mgir I + T S T^T) x_g = b_g - T Kgr Krr^-1 b_r
- * with S = Kgg - Kgr Krr^-1 Krg (4 x 4) and T the mode shapes at the trolleys, which
- * Woodbury's identity solves with the 4 x 4 matrix mgir I + G S, G = T^T T: a factor of the
- * ropes' size and one of 4, whatever the number of girder modes. Without the reduction
- * (N <= 2: xi = q), a Cholesky factor of M itself. 0, or -1 if M is singular. */
-static int mass_solve(const crane_model *m, const crane_kin *k, const double *K, double *x,
-                      double *y)
+/* mass_solve's girder part: x_g, y_g from b_g and z = L^-1 b_r, Y = L^-1 Krg (X's rows:
+ * z_x, z_y, then Y's 4 columns; it leaves z - Y T^T x_g in z, for the back substitution) */
+static int girder_solve(const crane_model *m, const crane_kin *k, const double *K,
+                        double X[][MAXX], double *x, double *y)
 {
-    const int N = m->N, nx = m->nx, ng = m->ng, nr = nx - ng, xo = m->xoff;
-    double Lr[MAXX * MAXX], dinv[MAXX], Y[4][MAXX], S[4][4], Z[16], G[2][2] = {{0, 0}, {0, 0}};
+    const int N = m->N, nx = m->nx, nr = nx - 4;
+    double (*Y)[MAXX] = X + 2, S[4][4], Z[16], G[2][2] = {{0, 0}, {0, 0}};
     int piv[4];
-    for (int i = 0; i < nr; i++) {
-        const double *Ki = K + (ng + i) * nx;
-        memcpy(Lr + i * nr, Ki + ng, (size_t)(i + 1) * sizeof(double));
-        for (int a = 0; a < ng; a++) Y[a][i] = Ki[a];   /* Krg */
-    }
-    if (!m->reduced)                         /* xi = q: M = K + the girder's modal mass */
-        for (int i = 0; i < 2 * N; i++) Lr[i * nr + i] += m->mgir;
-    if (crane_cholesky(Lr, nr, dinv)) return -1;
-    crane_chol_solve2(Lr, dinv, nr, x + xo, y + xo);   /* z_r = Krr^-1 b_r */
-    if (!m->reduced) return 0;
-    crane_chol_solve2(Lr, dinv, nr, Y[0], Y[1]);       /* Y = Krr^-1 Krg */
-    crane_chol_solve2(Lr, dinv, nr, Y[2], Y[3]);
     for (int i = 0; i < N; i++) {
         G[0][0] += k->S[0][i] * k->S[0][i];
         G[0][1] += k->S[0][i] * k->S[1][i];
         G[1][1] += k->S[1][i] * k->S[1][i];
     }
     G[1][0] = G[0][1];
-    for (int a = 0; a < 4; a++)              /* S = Kgg - Kgr Krr^-1 Krg */
+    for (int a = 0; a < 4; a++)              /* S = Kgg - Y^T Y */
         for (int b = 0; b <= a; b++) {
             double s = K[a * nx + b];
-            for (int i = 0; i < nr; i++) s -= K[(ng + i) * nx + a] * Y[b][i];
+            for (int i = 0; i < nr; i++) s -= Y[a][i] * Y[b][i];
             S[a][b] = S[b][a] = s;
         }
     for (int a = 0; a < 4; a++) {            /* Z = mgir I + G S, G per bending plane */
@@ -335,12 +316,10 @@ static int mass_solve(const crane_model *m, const crane_kin *k, const double *K,
     if (crane_lu_factor(Z, 4, piv)) return -1;
     double *rhs[2] = {x, y};
     for (int v = 0; v < 2; v++) {
-        double *b = rhs[v], *z = b + xo, c[4] = {0, 0, 0, 0}, t[4], u[4];
-        for (int i = 0; i < nr; i++) {       /* Kgr z_r */
-            const double *Ki = K + (ng + i) * nx;
-            for (int a = 0; a < 4; a++) c[a] += Ki[a] * z[i];
-        }
-        for (int i = 0; i < N; i++) {        /* b_g - T Kgr z_r */
+        double *b = rhs[v], *z = X[v], c[4] = {0, 0, 0, 0}, t[4], u[4];
+        for (int i = 0; i < nr; i++)         /* Y^T z */
+            for (int a = 0; a < 4; a++) c[a] += Y[a][i] * z[i];
+        for (int i = 0; i < N; i++) {        /* b_g - T Y^T z */
             b[i] -= k->S[0][i] * c[0] + k->S[1][i] * c[1];
             b[N + i] -= k->S[0][i] * c[2] + k->S[1][i] * c[3];
         }
@@ -351,8 +330,41 @@ static int mass_solve(const crane_model *m, const crane_kin *k, const double *K,
             b[i] = (b[i] - k->S[0][i] * u[0] - k->S[1][i] * u[1]) / m->mgir;
             b[N + i] = (b[N + i] - k->S[0][i] * u[2] - k->S[1][i] * u[3]) / m->mgir;
         }
-        at_trolleys(m, k, b, t);             /* T^T x_g; x_r = z_r - Y T^T x_g */
+        at_trolleys(m, k, b, t);             /* T^T x_g */
         for (int i = 0; i < nr; i++) z[i] -= Y[0][i] * t[0] + Y[1][i] * t[1] + Y[2][i] * t[2] + Y[3][i] * t[3];
+    }
+    return 0;
+}
+
+/* x <- M^-1 x and y <- M^-1 y, M = diag(mgir I, 0) + E K E^T (K from assemble_reduced, its
+ * lower triangle), by blocks (docs/model.md, "Mass matrix"): K = [[Kgg, Kgr], [Krg, Krr]]
+ * over xi's girder part (4) and the rope coordinates, Krr = L L^T. Eliminating the rope
+ * coordinates, x_r = Krr^-1 (b_r - Krg T^T x_g), leaves (mgir I + T S T^T) x_g =
+ * b_g - T Y^T z with Y = L^-1 Krg, z = L^-1 b_r, S = Kgg - Y^T Y (4 x 4) and T the mode
+ * shapes at the trolleys, which Woodbury's identity solves with the 4 x 4 matrix
+ * mgir I + G S, G = T^T T: a factor of the ropes' size and one of 4, whatever the number of
+ * girder modes. Without the reduction (N <= 2: xi = q), a Cholesky factor of M itself.
+ * 0, or -1 if M is singular. */
+static int mass_solve(const crane_model *m, const crane_kin *k, const double *K, double *x,
+                      double *y)
+{
+    const int nx = m->nx, ng = m->ng, nr = nx - ng, xo = m->xoff, nc = 2 + ng;
+    double Lr[MAXX * MAXX], dinv[MAXX], X[6][MAXX];   /* z_x, z_y, then Y */
+    for (int i = 0; i < nr; i++) {
+        const double *Ki = K + (ng + i) * nx;
+        memcpy(Lr + i * nr, Ki + ng, (size_t)(i + 1) * sizeof(double));
+        for (int a = 0; a < ng; a++) X[2 + a][i] = Ki[a];   /* Krg */
+    }
+    memcpy(X[0], x + xo, (size_t)nr * sizeof(double));
+    memcpy(X[1], y + xo, (size_t)nr * sizeof(double));
+    if (!m->reduced)                         /* xi = q: M = K + the girder's modal mass */
+        for (int i = 0; i < 2 * m->N; i++) Lr[i * nr + i] += m->mgir;
+    if (crane_cholesky(Lr, nr, dinv)) return -1;
+    for (int c = 0; c < nc; c++) crane_chol_forward(Lr, dinv, nr, X[c]);
+    if (m->reduced && girder_solve(m, k, K, X, x, y)) return -1;
+    for (int v = 0; v < 2; v++) {            /* x_r = L^-T (z - Y T^T x_g) */
+        crane_chol_backward(Lr, dinv, nr, X[v]);
+        memcpy((v ? y : x) + xo, X[v], (size_t)nr * sizeof(double));
     }
     return 0;
 }

@@ -29,21 +29,24 @@ int crane_cholesky(double *A, int n, double *dinv)
     return 0;
 }
 
-/* Solve L L^T x = b for two right-hand sides x, y at once (in place), L from crane_cholesky */
-void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, double *y)
+/* x <- L^-1 x, L from crane_cholesky */
+void crane_chol_forward(const double *L, const double *dinv, int n, double *x)
 {
     for (int i = 0; i < n; i++) {
         const double *ri = L + i * n;
-        double s = x[i], t = y[i];
-        for (int p = 0; p < i; p++) { s -= ri[p] * x[p]; t -= ri[p] * y[p]; }
+        double s = x[i];
+        for (int p = 0; p < i; p++) s -= ri[p] * x[p];
         x[i] = s * dinv[i];
-        y[i] = t * dinv[i];
     }
+}
+
+/* x <- L^-T x: after crane_chol_forward, x <- (L L^T)^-1 x */
+void crane_chol_backward(const double *L, const double *dinv, int n, double *x)
+{
     for (int i = n - 1; i >= 0; i--) {
-        double s = x[i], t = y[i];
-        for (int p = i + 1; p < n; p++) { s -= L[p * n + i] * x[p]; t -= L[p * n + i] * y[p]; }
+        double s = x[i];
+        for (int p = i + 1; p < n; p++) s -= L[p * n + i] * x[p];
         x[i] = s * dinv[i];
-        y[i] = t * dinv[i];
     }
 }
 

@@ -5,7 +5,8 @@
 #define CRANE_LINALG_H
 
 int crane_cholesky(double *A, int n, double *dinv);
-void crane_chol_solve2(const double *L, const double *dinv, int n, double *x, double *y);
+void crane_chol_forward(const double *L, const double *dinv, int n, double *x);
+void crane_chol_backward(const double *L, const double *dinv, int n, double *x);
 int crane_lu_factor(double *A, int n, int *piv);
 void crane_lu_apply(const double *A, int n, const int *piv, double *b);
 #define CRANE_LU_SOLVE_MAX 128   /* largest n of crane_lu_solve */

@@ -38,6 +38,9 @@ typedef struct {
     double W[MAXB * MAXB];       /* mass Gram of the basis (kg, kg m, kg m^2), trolley in W[0] */
     double wg[MAXB];             /* mass integrals of the basis, trolley included */
     double fend[MAXB];           /* basis values at the lug s = l */
+    /* W and wg with the cargo's share of its own lug (C_rr fend fend^T, m_p/2 fend): the
+     * lug's part of the mass matrix and of gravity, which assemble_reduced needs (equations.c) */
+    double Wc[MAXB * MAXB], wgc[MAXB];
     double K[MAXM * MAXM];       /* axial stiffness EA int phi_i' phi_j' (N/m) */
     double F[MAXM];              /* static-tension generalized force int P phi_j' (N) */
     double tau;                  /* Kelvin-Voigt time constant (s) */

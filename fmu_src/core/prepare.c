@@ -174,6 +174,16 @@ static void prepare_rope(const double *par, int r, const double *gx, const doubl
     rp->mu_r = mu_r;
 }
 
+/* The cargo's share of lug r (C_rr, half its weight) on rope r's Gram and mass integrals */
+static void add_cargo_share(crane_rope *rp, double c_rr, double mp, int nb)
+{
+    for (int a = 0; a < nb; a++) {
+        rp->wgc[a] = rp->wg[a] + 0.5 * mp * rp->fend[a];
+        for (int b = 0; b < nb; b++)
+            rp->Wc[a * MAXB + b] = rp->W[a * MAXB + b] + c_rr * rp->fend[a] * rp->fend[b];
+    }
+}
+
 static void prepare_girder(const double *par, crane_model *m)
 {
     const double L = par[CRANE_PAR_GIRDER_L], mu = par[CRANE_PAR_GIRDER_MU];
@@ -219,7 +229,10 @@ int crane_prepare(crane_model *m, const double *par, crane_message *msg)
     const double a = w.mp / 4, b = par[CRANE_PAR_CARGO_J] / (w.d * w.d);
     w.C[0] = a + b; w.C[1] = a - b; w.C[2] = a - b; w.C[3] = a + b;
     prepare_girder(par, &w);
-    for (int r = 0; r < 2; r++) prepare_rope(par, r, gx, gw, &w.rope[r]);
+    for (int r = 0; r < 2; r++) {
+        prepare_rope(par, r, gx, gw, &w.rope[r]);
+        add_cargo_share(&w.rope[r], w.C[3 * r], w.mp, w.nb);
+    }
     w.rtol = DEFAULT_RTOL;
     w.atol = DEFAULT_RTOL * ATOL_PER_RTOL;
     w.h_max = 0.05;
