@@ -8,9 +8,20 @@
 
 #include "linalg.h"
 
+/* Small systems dominate the work (the mass matrix's rope block, 2M + 4 rows; its 4 x 4
+ * girder system; equations.c): each kernel below is compiled once more for each of the
+ * sizes of SMALL_SIZES, with its loops unrolled. The same operations in the same order,
+ * so the same bits as the general code. */
+#if defined(__GNUC__)
+#define KERNEL static inline __attribute__((always_inline))
+#else
+#define KERNEL static inline
+#endif
+#define SMALL_SIZES(X) X(4) X(6) X(8) X(10) X(12)
+
 /* In-place Cholesky factor (lower triangle) of the n x n row-major matrix, with the
  * reciprocals of its diagonal in dinv; 0 on success. */
-int crane_cholesky(double *A, int n, double *dinv)
+KERNEL int cholesky_n(double *A, int n, double *dinv)
 {
     for (int j = 0; j < n; j++) {
         const double *rj = A + j * n;
@@ -30,7 +41,7 @@ int crane_cholesky(double *A, int n, double *dinv)
 }
 
 /* x <- L^-1 x, L from crane_cholesky */
-void crane_chol_forward(const double *L, const double *dinv, int n, double *x)
+KERNEL void chol_forward_n(const double *L, const double *dinv, int n, double *x)
 {
     for (int i = 0; i < n; i++) {
         const double *ri = L + i * n;
@@ -41,7 +52,7 @@ void crane_chol_forward(const double *L, const double *dinv, int n, double *x)
 }
 
 /* x <- L^-T x: after crane_chol_forward, x <- (L L^T)^-1 x */
-void crane_chol_backward(const double *L, const double *dinv, int n, double *x)
+KERNEL void chol_backward_n(const double *L, const double *dinv, int n, double *x)
 {
     for (int i = n - 1; i >= 0; i--) {
         double s = x[i];
@@ -54,7 +65,7 @@ void crane_chol_backward(const double *L, const double *dinv, int n, double *x)
  * diagonal, whole rows swapped, piv[k] the row swapped with row k; the first of equally
  * large pivots). Returns -1 if A is singular to working precision or a pivot is not
  * finite. */
-int crane_lu_factor(double *A, int n, int *piv)
+KERNEL int lu_factor_n(double *A, int n, int *piv)
 {
     for (int k = 0; k < n; k++) {
         int p = k;
@@ -77,7 +88,7 @@ int crane_lu_factor(double *A, int n, int *piv)
 }
 
 /* b <- A^-1 b with A factored by crane_lu_factor */
-void crane_lu_apply(const double *A, int n, const int *piv, double *b)
+KERNEL void lu_apply_n(const double *A, int n, const int *piv, double *b)
 {
     for (int k = 0; k < n; k++) {   /* the factorization swapped whole rows: permute b first */
         const int p = piv[k];
@@ -91,6 +102,42 @@ void crane_lu_apply(const double *A, int n, const int *piv, double *b)
         b[i] = s / A[i * n + i];
     }
 }
+
+#define CASE(k) case k: return cholesky_n(A, k, dinv);
+int crane_cholesky(double *A, int n, double *dinv)
+{
+    switch (n) { SMALL_SIZES(CASE) default: return cholesky_n(A, n, dinv); }
+}
+#undef CASE
+
+#define CASE(k) case k: chol_forward_n(L, dinv, k, x); return;
+void crane_chol_forward(const double *L, const double *dinv, int n, double *x)
+{
+    switch (n) { SMALL_SIZES(CASE) default: chol_forward_n(L, dinv, n, x); }
+}
+#undef CASE
+
+#define CASE(k) case k: chol_backward_n(L, dinv, k, x); return;
+void crane_chol_backward(const double *L, const double *dinv, int n, double *x)
+{
+    switch (n) { SMALL_SIZES(CASE) default: chol_backward_n(L, dinv, n, x); }
+}
+#undef CASE
+
+#define CASE(k) case k: return lu_factor_n(A, k, piv);
+int crane_lu_factor(double *A, int n, int *piv)
+{
+    switch (n) { SMALL_SIZES(CASE) default: return lu_factor_n(A, n, piv); }
+}
+#undef CASE
+
+#define CASE(k) case k: lu_apply_n(A, k, piv, b); return;
+void crane_lu_apply(const double *A, int n, const int *piv, double *b)
+{
+    switch (n) { SMALL_SIZES(CASE) default: lu_apply_n(A, n, piv, b); }
+}
+#undef CASE
+
 
 /* Solve A x = b in place (b becomes x) by LU with partial pivoting; A is overwritten.
  * Returns -1 if A is singular to working precision or x is not finite. */
