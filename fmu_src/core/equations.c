@@ -6,17 +6,24 @@
 
 #include "model.h"
 
+/* The crane's dimensions as a value: each function below takes them so, that the evaluation
+ * can be compiled for given ones (crane_solve_accelerations) */
+static crane_dims model_dims(const crane_model *m)
+{
+    return crane_dims_of(m->N, m->M);
+}
+
 /* ---------------------------------------------------------------- kinematics */
 
-void crane_kinematics(const crane_model *m, const double *pos, const double *vel,
+CRANE_INLINE void kinematics_d(const crane_model *m, const crane_dims d, const double *pos, const double *vel,
                        const double *acc, const double *q, const double *qd, crane_kin *k)
 {
-    const int N = m->N, M = m->M, nb = m->nb, xo = m->ng - m->xoff;   /* xi = q + xo */
+    const int N = d.N, M = d.M, nb = d.nb, xo = d.ng - d.xoff;   /* xi = q + xo */
     for (int r = 0; r < 2; r++) {
         const crane_rope *rp = &m->rope[r];
         crane_col *col = k->col[r];
-        int nc = m->gcols;
-        if (m->reduced) {            /* w(X_r), v(X_r): xi_r, xi_(2 + r) */
+        int nc = d.gcols;
+        if (d.reduced) {            /* w(X_r), v(X_r): xi_r, xi_(2 + r) */
             col[0] = (crane_col){r, 0, {0, 0, 1}};
             col[1] = (crane_col){2 + r, 0, {0, 1, 0}};
         }
@@ -35,7 +42,7 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
             w += a * S; wx += a * Sp; wxx += a * Spp; wd += ad * S; wdx += ad * Sp;
             v += b * S; vx += b * Sp; vxx += b * Spp; vd += bd * S; vdx += bd * Sp;
             k->S[r][i] = S;
-            if (!m->reduced) {       /* the modal coordinates themselves */
+            if (!d.reduced) {       /* the modal coordinates themselves */
                 col[i] = (crane_col){i, 0, {0, 0, S}};
                 col[N + i] = (crane_col){N + i, 0, {0, S, 0}};
             }
@@ -100,21 +107,27 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
                 pp += rp->fend[a] * k->P[r][a][i];
             }
             k->gp[r][i] = gp; k->vp[r][i] = vp; k->p[r][i] = pp;
-            memset(k->Jp[r][i], 0, (size_t)m->nx * sizeof(double));
+            memset(k->Jp[r][i], 0, (size_t)d.nx * sizeof(double));
         }
-        for (int c = 0; c < k->ncol[r]; c++) {
+        for (int c = 0; c < (d.gcols + d.M + 2); c++) {
             const double sig = col[c].kind >= 0 ? rp->fend[col[c].kind] : lam_end;
             for (int i = 0; i < 3; i++) k->Jp[r][i][col[c].gc] = sig * col[c].u[i];
         }
     }
 }
 
+void crane_kinematics(const crane_model *m, const double *pos, const double *vel,
+                      const double *acc, const double *q, const double *qd, crane_kin *k)
+{
+    kinematics_d(m, model_dims(m), pos, vel, acc, q, qd, k);
+}
+
 /* ------------------------------------------------------ mass, forces, constraint */
 
 /* T^T x: the girder's deflections w(X_1), w(X_2), v(X_1), v(X_2) of the n-vector x */
-static void at_trolleys(const crane_model *m, const crane_kin *k, const double *x, double *t)
+CRANE_INLINE void at_trolleys_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *x, double *t)
 {
-    const int N = m->N;
+    const int N = d.N;
     for (int r = 0; r < 2; r++) {
         double w = 0, v = 0;
         for (int i = 0; i < N; i++) { w += k->S[r][i] * x[i]; v += k->S[r][i] * x[N + i]; }
@@ -125,35 +138,40 @@ static void at_trolleys(const crane_model *m, const crane_kin *k, const double *
 
 /* xi = E^T x: the girder's part of the n-vector x at the trolleys (if reduced), the rest
  * as is */
+CRANE_INLINE void to_reduced_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *x, double *xi)
+{
+    if (d.reduced) at_trolleys_d(m, d, k, x, xi);
+    memcpy(xi + d.ng, x + d.xoff, (size_t)(d.nx - d.ng) * sizeof(double));
+}
+
 void crane_to_reduced(const crane_model *m, const crane_kin *k, const double *x, double *xi)
 {
-    if (m->reduced) at_trolleys(m, k, x, xi);
-    memcpy(xi + m->ng, x + m->xoff, (size_t)(m->nx - m->ng) * sizeof(double));
+    to_reduced_d(m, model_dims(m), k, x, xi);
 }
 
 /* x += E xi: a force on xi as generalized forces of q */
-static void add_from_reduced(const crane_model *m, const crane_kin *k, const double *xi,
+CRANE_INLINE void add_from_reduced_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *xi,
                              double *x)
 {
-    const int N = m->N, ng = m->ng, xo = m->xoff - ng;
-    if (m->reduced)
+    const int N = d.N, ng = d.ng, xo = d.xoff - ng;
+    if (d.reduced)
         for (int i = 0; i < N; i++) {
             x[i] += k->S[0][i] * xi[0] + k->S[1][i] * xi[1];
             x[N + i] += k->S[0][i] * xi[2] + k->S[1][i] * xi[3];
         }
-    for (int c = ng; c < m->nx; c++) x[c + xo] += xi[c];
+    for (int c = ng; c < d.nx; c++) x[c + xo] += xi[c];
 }
 
 /* Rope r's part of K and of the forces fx on xi (and of f: its elasticity). The cargo's
  * share of lug r is in Wc and wgc; its coupling to the other lug's acceleration bias is
  * C_12 fend_a gp_other, added to the bias of each basis function. */
-static void assemble_rope(const crane_model *m, const crane_kin *k, int r, const double *q,
+CRANE_INLINE void assemble_rope_d(const crane_model *m, const crane_dims d, const crane_kin *k, int r, const double *q,
                           const double *qd, double *K, double *fx, double *f)
 {
-    const int M = m->M, nb = m->nb, nx = m->nx;
+    const int M = d.M, nb = d.nb, nx = d.nx;
     const crane_rope *rp = &m->rope[r];
     const crane_col *col = k->col[r];
-    const int nc = k->ncol[r];
+    const int nc = (d.gcols + d.M + 2);
     const double *lam = k->lam[r], *go = k->gp[1 - r], c12 = m->C[1];
     double Wlam[MAXB], lWl = 0, Wg[MAXB][3], lamWg[3] = {0, 0, 0};
     for (int a = 0; a < nb; a++) {
@@ -195,7 +213,7 @@ static void assemble_rope(const crane_model *m, const crane_kin *k, int r, const
         }
     }
     /* rope elasticity: static tension, stiffness, Kelvin-Voigt damping */
-    const int off = 2 * m->N + r * M;
+    const int off = 2 * d.N + r * M;
     for (int j = 0; j < M; j++) {
         double s = rp->F[j];
         for (int i = 0; i < M; i++)
@@ -207,14 +225,14 @@ static void assemble_rope(const crane_model *m, const crane_kin *k, int r, const
 /* The cargo's coupling of the two lugs: C_12 (Jp_1^T Jp_2 + Jp_2^T Jp_1) over the columns of
  * rope 1 and rope 2, into K's lower triangle. Their columns are disjoint where the girder is
  * reduced; else they share the girder's, whose diagonal takes both terms. */
-static void assemble_lug_coupling(const crane_model *m, const crane_kin *k, double *K)
+CRANE_INLINE void assemble_lug_coupling_d(const crane_model *m, const crane_dims d, const crane_kin *k, double *K)
 {
-    const int nx = m->nx;
+    const int nx = d.nx;
     const double c12 = m->C[1];
-    for (int c = 0; c < k->ncol[0]; c++) {
+    for (int c = 0; c < (d.gcols + d.M + 2); c++) {
         const int a = k->col[0][c].gc;
         const double j0 = k->Jp[0][0][a], j1 = k->Jp[0][1][a], j2 = k->Jp[0][2][a];
-        for (int c2 = 0; c2 < k->ncol[1]; c2++) {
+        for (int c2 = 0; c2 < (d.gcols + d.M + 2); c2++) {
             const int b = k->col[1][c2].gc;
             const double v = c12 * (j0 * k->Jp[1][0][b] + j1 * k->Jp[1][1][b] + j2 * k->Jp[1][2][b]);
             if (a > b) K[a * nx + b] += v;
@@ -230,10 +248,10 @@ static void assemble_lug_coupling(const crane_model *m, const crane_kin *k, doub
  * Rope r contributes sum over its columns c, c' of (kappa_c Wc kappa_c') (u_c . u_c'):
  * Wc the Gram of the basis, mass-weighted, with the trolley in Wc[0][0] and the cargo's
  * share of its own lug (prepare.c). The cargo's coupling of the two lugs adds C_12 Jp_1^T Jp_2. */
-static void assemble_reduced(const crane_model *m, const crane_kin *k, const double *acc,
+CRANE_INLINE void assemble_reduced_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *acc,
                              const double *q, const double *qd, double *K, double *f)
 {
-    const int N = m->N, n = m->n, nx = m->nx;
+    const int N = d.N, n = d.n, nx = d.nx;
     double fx[MAXX];             /* the forces on xi */
     memset(K, 0, (size_t)nx * nx * sizeof(double));
     memset(f, 0, (size_t)n * sizeof(double));
@@ -248,9 +266,9 @@ static void assemble_reduced(const crane_model *m, const crane_kin *k, const dou
             for (int j = 0; j < n; j++) s += m->dmode[i * n + j] * qd[j];
             f[i] -= s;
         }
-    for (int r = 0; r < 2; r++) assemble_rope(m, k, r, q, qd, K, fx, f);
-    assemble_lug_coupling(m, k, K);
-    add_from_reduced(m, k, fx, f);
+    for (int r = 0; r < 2; r++) assemble_rope_d(m, d, k, r, q, qd, K, fx, f);
+    assemble_lug_coupling_d(m, d, k, K);
+    add_from_reduced_d(m, d, k, fx, f);
 }
 
 /* The mass matrix M (n x n, row-major: its lower triangle, which is all the Cholesky factor
@@ -259,19 +277,20 @@ static void assemble_reduced(const crane_model *m, const crane_kin *k, const dou
 void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
                     const double *q, const double *qd, double *Mm, double *f)
 {
-    const int N = m->N, n = m->n, nx = m->nx, ng = m->ng;
+    const crane_dims d = model_dims(m);
+    const int N = d.N, n = d.n, nx = d.nx, ng = d.ng;
     double K[MAXX * MAXX], E[MAXN * MAXX], EK[MAXN * MAXX];
-    assemble_reduced(m, k, acc, q, qd, K, f);
+    assemble_reduced_d(m, d, k, acc, q, qd, K, f);
     for (int a = 0; a < nx; a++)
         for (int b = a + 1; b < nx; b++) K[a * nx + b] = K[b * nx + a];
     memset(E, 0, (size_t)n * nx * sizeof(double));
-    if (m->reduced)
+    if (d.reduced)
         for (int i = 0; i < N; i++)
             for (int r = 0; r < 2; r++) {
                 E[i * nx + r] = k->S[r][i];
                 E[(N + i) * nx + 2 + r] = k->S[r][i];
             }
-    for (int c = ng; c < nx; c++) E[(c - ng + m->xoff) * nx + c] = 1;
+    for (int c = ng; c < nx; c++) E[(c - ng + d.xoff) * nx + c] = 1;
     for (int i = 0; i < n; i++)
         for (int b = 0; b < nx; b++) {
             double s = 0;
@@ -290,10 +309,10 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
 
 /* mass_solve's girder part: x_g, y_g from b_g and z = L^-1 b_r, Y = L^-1 Krg (X's rows:
  * z_x, z_y, then Y's 4 columns; it leaves z - Y T^T x_g in z, for the back substitution) */
-static int girder_solve(const crane_model *m, const crane_kin *k, const double *K,
+CRANE_INLINE int girder_solve_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *K,
                         double X[][MAXX], double *x, double *y)
 {
-    const int N = m->N, nx = m->nx, nr = nx - 4;
+    const int N = d.N, nx = d.nx, nr = nx - 4;
     double (*Y)[MAXX] = X + 2, S[4][4], Z[16], G[2][2] = {{0, 0}, {0, 0}};
     int piv[4];
     for (int i = 0; i < N; i++) {
@@ -323,14 +342,14 @@ static int girder_solve(const crane_model *m, const crane_kin *k, const double *
             b[i] -= k->S[0][i] * c[0] + k->S[1][i] * c[1];
             b[N + i] -= k->S[0][i] * c[2] + k->S[1][i] * c[3];
         }
-        at_trolleys(m, k, b, t);
+        at_trolleys_d(m, d, k, b, t);
         crane_lu_apply(Z, 4, piv, t);
         for (int a = 0; a < 4; a++) u[a] = S[a][0] * t[0] + S[a][1] * t[1] + S[a][2] * t[2] + S[a][3] * t[3];
         for (int i = 0; i < N; i++) {
             b[i] = (b[i] - k->S[0][i] * u[0] - k->S[1][i] * u[1]) / m->mgir;
             b[N + i] = (b[N + i] - k->S[0][i] * u[2] - k->S[1][i] * u[3]) / m->mgir;
         }
-        at_trolleys(m, k, b, t);             /* T^T x_g */
+        at_trolleys_d(m, d, k, b, t);             /* T^T x_g */
         for (int i = 0; i < nr; i++) z[i] -= Y[0][i] * t[0] + Y[1][i] * t[1] + Y[2][i] * t[2] + Y[3][i] * t[3];
     }
     return 0;
@@ -345,10 +364,10 @@ static int girder_solve(const crane_model *m, const crane_kin *k, const double *
  * mgir I + G S, G = T^T T: a factor of the ropes' size and one of 4, whatever the number of
  * girder modes. Without the reduction (N <= 2: xi = q), a Cholesky factor of M itself.
  * 0, or -1 if M is singular. */
-static int mass_solve(const crane_model *m, const crane_kin *k, const double *K, double *x,
+CRANE_INLINE int mass_solve_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *K, double *x,
                       double *y)
 {
-    const int nx = m->nx, ng = m->ng, nr = nx - ng, xo = m->xoff, nc = 2 + ng;
+    const int nx = d.nx, ng = d.ng, nr = nx - ng, xo = d.xoff, nc = 2 + ng;
     double Lr[MAXX * MAXX], dinv[MAXX], X[6][MAXX];   /* z_x, z_y, then Y */
     for (int i = 0; i < nr; i++) {
         const double *Ki = K + (ng + i) * nx;
@@ -357,11 +376,11 @@ static int mass_solve(const crane_model *m, const crane_kin *k, const double *K,
     }
     memcpy(X[0], x + xo, (size_t)nr * sizeof(double));
     memcpy(X[1], y + xo, (size_t)nr * sizeof(double));
-    if (!m->reduced)                         /* xi = q: M = K + the girder's modal mass */
-        for (int i = 0; i < 2 * m->N; i++) Lr[i * nr + i] += m->mgir;
+    if (!d.reduced)                         /* xi = q: M = K + the girder's modal mass */
+        for (int i = 0; i < 2 * d.N; i++) Lr[i * nr + i] += m->mgir;
     if (crane_cholesky(Lr, nr, dinv)) return -1;
     for (int c = 0; c < nc; c++) crane_chol_forward(Lr, dinv, nr, X[c]);
-    if (m->reduced && girder_solve(m, k, K, X, x, y)) return -1;
+    if (d.reduced && girder_solve_d(m, d, k, K, X, x, y)) return -1;
     for (int v = 0; v < 2; v++) {            /* x_r = L^-T (z - Y T^T x_g) */
         crane_chol_backward(Lr, dinv, nr, X[v]);
         memcpy((v ? y : x) + xo, X[v], (size_t)nr * sizeof(double));
@@ -371,7 +390,7 @@ static int mass_solve(const crane_model *m, const crane_kin *k, const double *K,
 
 /* constraint Phi = |p2 - p1|^2 - d^2: gradient (in q, n entries), time derivative and the
  * right-hand side of Phi_q q'' = rhs (the part of Phi'' not proportional to q'') */
-void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, double *Phi,
+CRANE_INLINE void constraint_d(const crane_model *m, const crane_dims d, const crane_kin *k, double *Phiq, double *Phi,
                       double *Phid, double *rhs)
 {
     double dp[3], dv[3], dg[3], Phix[MAXX];
@@ -380,13 +399,13 @@ void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, do
         dv[i] = k->vp[1][i] - k->vp[0][i];
         dg[i] = k->gp[1][i] - k->gp[0][i];
     }
-    for (int c = 0; c < m->nx; c++) {
+    for (int c = 0; c < d.nx; c++) {
         double s = 0;
         for (int i = 0; i < 3; i++) s += dp[i] * (k->Jp[1][i][c] - k->Jp[0][i][c]);
         Phix[c] = 2 * s;
     }
-    memset(Phiq, 0, (size_t)m->n * sizeof(double));
-    add_from_reduced(m, k, Phix, Phiq);
+    memset(Phiq, 0, (size_t)d.n * sizeof(double));
+    add_from_reduced_d(m, d, k, Phix, Phiq);
     const double pp = dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2];
     *Phi = pp - m->d * m->d;
     *Phid = 2 * (dp[0] * dv[0] + dp[1] * dv[1] + dp[2] * dv[2]);
@@ -394,18 +413,24 @@ void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, do
            - 2 * (dp[0] * dg[0] + dp[1] * dg[1] + dp[2] * dg[2]);
 }
 
+void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, double *Phi,
+                      double *Phid, double *rhs)
+{
+    constraint_d(m, model_dims(m), k, Phiq, Phi, Phid, rhs);
+}
+
 /* accelerations of the DAE in index-1 form; lambda the multiplier */
-int crane_solve_accelerations(const crane_model *m, const double *pos, const double *vel,
+CRANE_INLINE int solve_accelerations_d(const crane_model *m, const crane_dims d, const double *pos, const double *vel,
                          const double *acc, const double *q, const double *qd,
                          double *qdd, double *lambda, crane_kin *k)
 {
-    const int n = m->n;
+    const int n = d.n;
     double K[MAXX * MAXX], Phiq[MAXN], y[MAXN], Phi, Phid, rhs;
-    crane_kinematics(m, pos, vel, acc, q, qd, k);
-    assemble_reduced(m, k, acc, q, qd, K, qdd);
-    crane_constraint(m, k, Phiq, &Phi, &Phid, &rhs);
+    kinematics_d(m, d, pos, vel, acc, q, qd, k);
+    assemble_reduced_d(m, d, k, acc, q, qd, K, qdd);
+    constraint_d(m, d, k, Phiq, &Phi, &Phid, &rhs);
     memcpy(y, Phiq, (size_t)n * sizeof(double));
-    if (mass_solve(m, k, K, qdd, y)) return CRANE_SINGULAR_MASS;
+    if (mass_solve_d(m, d, k, K, qdd, y)) return CRANE_SINGULAR_MASS;
     double s = 0, pz = 0;
     for (int c = 0; c < n; c++) { s += Phiq[c] * y[c]; pz += Phiq[c] * qdd[c]; }
     if (!(s > 0)) return CRANE_SINGULAR_CONSTRAINT;
@@ -413,6 +438,26 @@ int crane_solve_accelerations(const crane_model *m, const double *pos, const dou
     for (int c = 0; c < n; c++) qdd[c] -= lam * y[c];
     if (lambda) *lambda = lam;
     return CRANE_OK;
+}
+
+/* The evaluation the integrators repeat, compiled once more for each number of rope modes
+ * M <= 3, with the girder reduced or not (then the sizes of the mass matrix's blocks and of
+ * the ropes' loops are constants, and the compiler unrolls those loops): the same operations
+ * in the same order, so the same bits as the general code. */
+#define SPECIALIZED(X) X(0) X(1) X(2) X(3)
+
+int crane_solve_accelerations(const crane_model *m, const double *pos, const double *vel,
+                              const double *acc, const double *q, const double *qd,
+                              double *qdd, double *lambda, crane_kin *k)
+{
+#define CASE(M) \
+    case 2 * M: return solve_accelerations_d(m, crane_dims_with(m->N, M, 0), pos, vel, acc, q, qd, qdd, lambda, k); \
+    case 2 * M + 1: return solve_accelerations_d(m, crane_dims_with(m->N, M, 1), pos, vel, acc, q, qd, qdd, lambda, k);
+    switch (2 * m->M + m->reduced) {
+    SPECIALIZED(CASE)
+    default: return solve_accelerations_d(m, model_dims(m), pos, vel, acc, q, qd, qdd, lambda, k);
+    }
+#undef CASE
 }
 
 int crane_rhs(const crane_model *m, const double *drv0, const double *acc, double tau,
@@ -431,15 +476,16 @@ int crane_rhs(const crane_model *m, const double *drv0, const double *acc, doubl
 int crane_project(const crane_model *m, const double *pos, const double *vel,
                    const double *acc, double *q, double *qd, crane_kin *k)
 {
-    const int n = m->n;
+    const crane_dims d = model_dims(m);
+    const int n = d.n;
     double K[MAXX * MAXX], f[MAXN], Phiq[MAXN], y[MAXN], Phi, Phid, rhs_c;
     for (int it = 0; it < 4; it++) {
-        crane_kinematics(m, pos, vel, acc, q, qd, k);
-        crane_constraint(m, k, Phiq, &Phi, &Phid, &rhs_c);
+        kinematics_d(m, d, pos, vel, acc, q, qd, k);
+        constraint_d(m, d, k, Phiq, &Phi, &Phid, &rhs_c);
         if (fabs(Phi) <= 1e-15 * m->d * m->d && it > 0) break;
-        assemble_reduced(m, k, acc, q, qd, K, f);
+        assemble_reduced_d(m, d, k, acc, q, qd, K, f);
         memcpy(y, Phiq, (size_t)n * sizeof(double));
-        if (mass_solve(m, k, K, y, f)) return CRANE_SINGULAR_MASS;
+        if (mass_solve_d(m, d, k, K, y, f)) return CRANE_SINGULAR_MASS;
         double s = 0;
         for (int c = 0; c < n; c++) s += Phiq[c] * y[c];
         if (!(s > 0)) return CRANE_SINGULAR_CONSTRAINT;
@@ -447,8 +493,8 @@ int crane_project(const crane_model *m, const double *pos, const double *vel,
         for (int c = 0; c < n; c++) { q[c] -= mu_p * y[c]; qd[c] -= mu_v * y[c]; }
         if (fabs(Phi) <= 1e-15 * m->d * m->d) break;
     }
-    crane_kinematics(m, pos, vel, acc, q, qd, k);
-    crane_constraint(m, k, Phiq, &Phi, &Phid, &rhs_c);
+    kinematics_d(m, d, pos, vel, acc, q, qd, k);
+    constraint_d(m, d, k, Phiq, &Phi, &Phid, &rhs_c);
     if (fabs(Phi) > 1e-10 * m->d * m->d) return CRANE_PROJECTION;
     return CRANE_OK;
 }

@@ -12,16 +12,11 @@
  * girder system; equations.c): each kernel below is compiled once more for each of the
  * sizes of SMALL_SIZES, with its loops unrolled. The same operations in the same order,
  * so the same bits as the general code. */
-#if defined(__GNUC__)
-#define KERNEL static inline __attribute__((always_inline))
-#else
-#define KERNEL static inline
-#endif
 #define SMALL_SIZES(X) X(4) X(6) X(8) X(10) X(12)
 
 /* In-place Cholesky factor (lower triangle) of the n x n row-major matrix, with the
  * reciprocals of its diagonal in dinv; 0 on success. */
-KERNEL int cholesky_n(double *A, int n, double *dinv)
+CRANE_INLINE int cholesky_n(double *A, int n, double *dinv)
 {
     for (int j = 0; j < n; j++) {
         const double *rj = A + j * n;
@@ -41,7 +36,7 @@ KERNEL int cholesky_n(double *A, int n, double *dinv)
 }
 
 /* x <- L^-1 x, L from crane_cholesky */
-KERNEL void chol_forward_n(const double *L, const double *dinv, int n, double *x)
+CRANE_INLINE void chol_forward_n(const double *L, const double *dinv, int n, double *x)
 {
     for (int i = 0; i < n; i++) {
         const double *ri = L + i * n;
@@ -52,7 +47,7 @@ KERNEL void chol_forward_n(const double *L, const double *dinv, int n, double *x
 }
 
 /* x <- L^-T x: after crane_chol_forward, x <- (L L^T)^-1 x */
-KERNEL void chol_backward_n(const double *L, const double *dinv, int n, double *x)
+CRANE_INLINE void chol_backward_n(const double *L, const double *dinv, int n, double *x)
 {
     for (int i = n - 1; i >= 0; i--) {
         double s = x[i];
@@ -65,7 +60,7 @@ KERNEL void chol_backward_n(const double *L, const double *dinv, int n, double *
  * diagonal, whole rows swapped, piv[k] the row swapped with row k; the first of equally
  * large pivots). Returns -1 if A is singular to working precision or a pivot is not
  * finite. */
-KERNEL int lu_factor_n(double *A, int n, int *piv)
+CRANE_INLINE int lu_factor_n(double *A, int n, int *piv)
 {
     for (int k = 0; k < n; k++) {
         int p = k;
@@ -88,7 +83,7 @@ KERNEL int lu_factor_n(double *A, int n, int *piv)
 }
 
 /* b <- A^-1 b with A factored by crane_lu_factor */
-KERNEL void lu_apply_n(const double *A, int n, const int *piv, double *b)
+CRANE_INLINE void lu_apply_n(const double *A, int n, const int *piv, double *b)
 {
     for (int k = 0; k < n; k++) {   /* the factorization swapped whole rows: permute b first */
         const int p = piv[k];

@@ -4,6 +4,13 @@
 #ifndef CRANE_LINALG_H
 #define CRANE_LINALG_H
 
+/* a function compiled into each caller, so that constant arguments (sizes) unroll its loops */
+#if defined(__GNUC__)
+#define CRANE_INLINE static inline __attribute__((always_inline))
+#else
+#define CRANE_INLINE static inline
+#endif
+
 int crane_cholesky(double *A, int n, double *dinv);
 void crane_chol_forward(const double *L, const double *dinv, int n, double *x);
 void crane_chol_backward(const double *L, const double *dinv, int n, double *x);

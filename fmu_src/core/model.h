@@ -33,6 +33,35 @@
 #include "detmath.h"
 #include "linalg.h"
 
+/* The dimensions that follow from the numbers of girder modes N and rope modes M: n
+ * coordinates, nb rope basis functions, and the coordinates xi of the mass matrix
+ * (equations.c): with reduced = 1 the girder's deflections under the trolleys (ng = 4) and
+ * q from index xoff = 2N on, else q itself (ng = 0, xoff = 0); nx of them, girder columns
+ * per rope gcols. Reduced where that makes the mass matrix's system smaller (2N > 4). */
+typedef struct {
+    int N, M, n, nb, reduced, ng, xoff, nx, gcols;
+} crane_dims;
+
+static inline crane_dims crane_dims_with(int N, int M, int reduced)
+{
+    crane_dims d;
+    d.N = N;
+    d.M = M;
+    d.n = 2 * N + 2 * M + 4;
+    d.nb = M + 2;
+    d.reduced = reduced;
+    d.ng = reduced ? 4 : 0;
+    d.xoff = reduced ? 2 * N : 0;
+    d.nx = d.ng + d.n - d.xoff;
+    d.gcols = reduced ? 2 : 2 * N;
+    return d;
+}
+
+static inline crane_dims crane_dims_of(int N, int M)
+{
+    return crane_dims_with(N, M, 2 * N > 4);
+}
+
 typedef struct {
     double l;                    /* loaded rope length (m) */
     double W[MAXB * MAXB];       /* mass Gram of the basis (kg, kg m, kg m^2), trolley in W[0] */
@@ -52,10 +81,7 @@ typedef struct {
 struct crane_model {
     double par[CRANE_NPAR];      /* the parameters it was prepared from */
     int N, M, n, nb;
-    /* the coordinates xi of the mass matrix (equations.c): with reduced = 1 the girder's
-     * deflections under the trolleys (ng = 4) and q from index xoff = 2N on, else q itself
-     * (ng = 0, xoff = 0); nx of them, girder columns per rope gcols */
-    int reduced, ng, xoff, nx, gcols;
+    int reduced, ng, xoff, nx, gcols;   /* crane_dims_of(N, M) */
     double L, g, mp, d;
     double C[4];                 /* cargo inertia in the lug velocities (kg) */
     double mgir, mu;             /* girder modal mass mu L/2, mass per length */

@@ -211,17 +211,10 @@ int crane_prepare(crane_model *m, const double *par, crane_message *msg)
     crane_model w;
     memset(&w, 0, sizeof w);
     memcpy(w.par, par, sizeof w.par);
-    w.N = (int)par[CRANE_PAR_GIRDER_MODES];
-    w.M = (int)par[CRANE_PAR_ROPE_MODES];
-    w.n = 2 * w.N + 2 * w.M + 4;
-    w.nb = w.M + 2;
-    /* the girder's modes reduced to its deflections under the trolleys where that makes the
-     * mass matrix's system smaller (equations.c) */
-    w.reduced = 2 * w.N > 4;
-    w.ng = w.reduced ? 4 : 0;
-    w.xoff = w.reduced ? 2 * w.N : 0;
-    w.nx = w.ng + w.n - w.xoff;
-    w.gcols = w.reduced ? 2 : 2 * w.N;
+    const crane_dims d = crane_dims_of((int)par[CRANE_PAR_GIRDER_MODES],
+                                       (int)par[CRANE_PAR_ROPE_MODES]);
+    w.N = d.N; w.M = d.M; w.n = d.n; w.nb = d.nb;
+    w.reduced = d.reduced; w.ng = d.ng; w.xoff = d.xoff; w.nx = d.nx; w.gcols = d.gcols;
     w.L = par[CRANE_PAR_GIRDER_L];
     w.g = par[CRANE_PAR_G];
     w.mp = par[CRANE_PAR_CARGO_M];
