@@ -68,11 +68,14 @@ static int eval(call *c, double t, const double *y, double *f)
 static void combine(int ny, const double *y, double h, const double *a, int stages,
                     double K[][MAXY + 1], double *out)
 {
-    for (int i = 0; i < ny; i++) {
-        double sum = 0;
-        for (int p = 0; p < stages; p++) sum += a[p] * K[p][i];
-        out[i] = y[i] + h * sum;
+    double sum[MAXY + 1];
+    memset(sum, 0, (size_t)ny * sizeof(double));
+    for (int p = 0; p < stages; p++) {      /* stage by stage, each sum still in the order
+                                             * of p: fewer instructions, the same bits */
+        const double ap = a[p], *Kp = K[p];
+        for (int i = 0; i < ny; i++) sum[i] += ap * Kp[i];
     }
+    for (int i = 0; i < ny; i++) out[i] = y[i] + h * sum[i];
 }
 
 /* One trial step of size h from the integrator's point (K[0] = f there): the stages, the

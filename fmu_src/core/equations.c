@@ -6,12 +6,25 @@
 
 #include "model.h"
 
-/* The crane's dimensions as a value: each function below takes them so, that the evaluation
- * can be compiled for given ones (crane_solve_accelerations) */
+/* The crane's dimensions as a value: each function below takes them so, that it can be
+ * compiled for given ones. BY_DIMS(m, statement) runs the statement with d, the crane's
+ * dimensions, as constants for each number of rope modes M <= 3, with the girder reduced or
+ * not, and as variables otherwise. */
 static crane_dims model_dims(const crane_model *m)
 {
     return crane_dims_of(m->N, m->M);
 }
+
+#define DIMS_CASE(M, R, ...) \
+    case 2 * M + R: { const crane_dims d = crane_dims_with(m->N, M, R); __VA_ARGS__; }
+#define BY_DIMS(m, ...) \
+    switch (2 * (m)->M + (m)->reduced) { \
+    DIMS_CASE(0, 0, __VA_ARGS__) DIMS_CASE(0, 1, __VA_ARGS__) \
+    DIMS_CASE(1, 0, __VA_ARGS__) DIMS_CASE(1, 1, __VA_ARGS__) \
+    DIMS_CASE(2, 0, __VA_ARGS__) DIMS_CASE(2, 1, __VA_ARGS__) \
+    DIMS_CASE(3, 0, __VA_ARGS__) DIMS_CASE(3, 1, __VA_ARGS__) \
+    default: { const crane_dims d = model_dims(m); __VA_ARGS__; } \
+    }
 
 /* ---------------------------------------------------------------- kinematics */
 
@@ -119,7 +132,7 @@ CRANE_INLINE void kinematics_d(const crane_model *m, const crane_dims d, const d
 void crane_kinematics(const crane_model *m, const double *pos, const double *vel,
                       const double *acc, const double *q, const double *qd, crane_kin *k)
 {
-    kinematics_d(m, model_dims(m), pos, vel, acc, q, qd, k);
+    BY_DIMS(m, kinematics_d(m, d, pos, vel, acc, q, qd, k); return);   /* every output */
 }
 
 /* ------------------------------------------------------ mass, forces, constraint */
@@ -444,20 +457,11 @@ CRANE_INLINE int solve_accelerations_d(const crane_model *m, const crane_dims d,
  * M <= 3, with the girder reduced or not (then the sizes of the mass matrix's blocks and of
  * the ropes' loops are constants, and the compiler unrolls those loops): the same operations
  * in the same order, so the same bits as the general code. */
-#define SPECIALIZED(X) X(0) X(1) X(2) X(3)
-
 int crane_solve_accelerations(const crane_model *m, const double *pos, const double *vel,
                               const double *acc, const double *q, const double *qd,
                               double *qdd, double *lambda, crane_kin *k)
 {
-#define CASE(M) \
-    case 2 * M: return solve_accelerations_d(m, crane_dims_with(m->N, M, 0), pos, vel, acc, q, qd, qdd, lambda, k); \
-    case 2 * M + 1: return solve_accelerations_d(m, crane_dims_with(m->N, M, 1), pos, vel, acc, q, qd, qdd, lambda, k);
-    switch (2 * m->M + m->reduced) {
-    SPECIALIZED(CASE)
-    default: return solve_accelerations_d(m, model_dims(m), pos, vel, acc, q, qd, qdd, lambda, k);
-    }
-#undef CASE
+    BY_DIMS(m, return solve_accelerations_d(m, d, pos, vel, acc, q, qd, qdd, lambda, k));
 }
 
 int crane_rhs(const crane_model *m, const double *drv0, const double *acc, double tau,

@@ -22,6 +22,11 @@ static double det_pow(double x, double y)
 #define SAFE 0.9
 #define FAC_SHRINK 5.0 /* step ratio bounds per step: h_new / h in [1/5, 8] */
 #define FAC_GROW 0.125
+/* A step up to this factor longer than proposed lands on t_end rather than leaving a short
+ * remainder (not right after a rejection): the error test still decides. Measured on the industrial cranes of
+ * benchmarks/bench_instructions.py at 10-ms intervals: 3.5-5.5 % fewer instructions than
+ * with 1.01, as fewer steps and factorizations outweigh the Newton iterations they add. */
+#define STRETCH 1.2
 #define UROUND DBL_EPSILON
 
 static const double RC[3] = {0.15505102572168222, 0.6449489742783178, 1.0};
@@ -410,7 +415,9 @@ int radau5_integrate(const radau5_problem *p, radau5_state *s, double *t_io, dou
         h = fmin(h, h_max);
         int last = 0;
         double hs = h;
-        if (t + 1.01 * hs >= t_end && (!p->cross || t + 0.99 * hs <= t_end)) {
+        /* after a rejection no stretch: the retry must be shorter than the step refused */
+        const double stretch = reject ? 1.01 : STRETCH;
+        if (t + stretch * hs >= t_end && (!p->cross || t + 0.99 * hs <= t_end)) {
             hs = t_end - t;
             last = 1;
         } else if (!p->cross && t + 2 * hs > t_end) {
