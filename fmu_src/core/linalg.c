@@ -21,14 +21,14 @@ CRANE_INLINE int cholesky_n(double *A, int n, double *dinv)
     for (int j = 0; j < n; j++) {
         const double *rj = A + j * n;
         double s = rj[j];
-        for (int p = 0; p < j; p++) s -= rj[p] * rj[p];
+        CRANE_UNROLL for (int p = 0; p < j; p++) s -= rj[p] * rj[p];
         if (!(s > 0)) return -1;
         const double inv = 1 / sqrt(s);
         dinv[j] = inv;
         for (int i = j + 1; i < n; i++) {
             double *ri = A + i * n;
             double t = ri[j];
-            for (int p = 0; p < j; p++) t -= ri[p] * rj[p];
+            CRANE_UNROLL for (int p = 0; p < j; p++) t -= ri[p] * rj[p];
             ri[j] = t * inv;
         }
     }
@@ -41,7 +41,7 @@ CRANE_INLINE void chol_forward_n(const double *L, const double *dinv, int n, dou
     for (int i = 0; i < n; i++) {
         const double *ri = L + i * n;
         double s = x[i];
-        for (int p = 0; p < i; p++) s -= ri[p] * x[p];
+        CRANE_UNROLL for (int p = 0; p < i; p++) s -= ri[p] * x[p];
         x[i] = s * dinv[i];
     }
 }
@@ -51,7 +51,7 @@ CRANE_INLINE void chol_backward_n(const double *L, const double *dinv, int n, do
 {
     for (int i = n - 1; i >= 0; i--) {
         double s = x[i];
-        for (int p = i + 1; p < n; p++) s -= L[p * n + i] * x[p];
+        CRANE_UNROLL for (int p = i + 1; p < n; p++) s -= L[p * n + i] * x[p];
         x[i] = s * dinv[i];
     }
 }
@@ -70,13 +70,13 @@ CRANE_INLINE int lu_factor_n(double *A, int n, int *piv)
         piv[k] = p;
         if (!(big > 0) || isinf(big)) return -1;
         if (p != k)
-            for (int j = 0; j < n; j++) { double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t; }
+            CRANE_UNROLL for (int j = 0; j < n; j++) { double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t; }
         const double inv = 1 / A[k * n + k];
         for (int i = k + 1; i < n; i++) {
             const double l = A[i * n + k] * inv;
             A[i * n + k] = l;
             if (l != 0)
-                for (int j = k + 1; j < n; j++) A[i * n + j] -= l * A[k * n + j];
+                CRANE_UNROLL for (int j = k + 1; j < n; j++) A[i * n + j] -= l * A[k * n + j];
         }
     }
     return 0;
@@ -90,10 +90,10 @@ CRANE_INLINE void lu_apply_n(const double *A, int n, const int *piv, double *b)
         if (p != k) { double t = b[k]; b[k] = b[p]; b[p] = t; }
     }
     for (int k = 0; k < n; k++)
-        for (int i = k + 1; i < n; i++) b[i] -= A[i * n + k] * b[k];
+        CRANE_UNROLL for (int i = k + 1; i < n; i++) b[i] -= A[i * n + k] * b[k];
     for (int i = n - 1; i >= 0; i--) {
         double s = b[i];
-        for (int j = i + 1; j < n; j++) s -= A[i * n + j] * b[j];
+        CRANE_UNROLL for (int j = i + 1; j < n; j++) s -= A[i * n + j] * b[j];
         b[i] = s / A[i * n + i];
     }
 }

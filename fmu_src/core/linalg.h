@@ -10,6 +10,9 @@
 #else
 #define CRANE_INLINE static inline
 #endif
+/* unroll the next loop (GCC and clang; other compilers ignore it): the kernels' loops are
+ * short and their trip counts vary, so the compiler's own choice is not to */
+#define CRANE_UNROLL _Pragma("GCC unroll 12")
 
 int crane_cholesky(double *A, int n, double *dinv);
 void crane_chol_forward(const double *L, const double *dinv, int n, double *x);
