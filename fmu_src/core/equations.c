@@ -6,10 +6,10 @@
 
 #include "model.h"
 
-/* The crane's dimensions as a value: each function below takes them so, that it can be
- * compiled for given ones. BY_DIMS(m, statement) runs the statement with d, the crane's
- * dimensions, as constants for each number of rope modes M <= 3, with the girder reduced or
- * not, and as variables otherwise. */
+/* Each function below takes the crane's dimensions as a value, d, so that the compiler can
+ * make a copy of it for given ones. BY_DIMS(m, statement) runs the statement with d as
+ * constants for each number of rope modes M <= 3, with the girder reduced or not, and as
+ * variables otherwise. */
 static crane_dims model_dims(const crane_model *m)
 {
     return crane_dims_of(m->N, m->M);
@@ -28,8 +28,9 @@ static crane_dims model_dims(const crane_model *m)
 
 /* ---------------------------------------------------------------- kinematics */
 
-CRANE_INLINE void kinematics_d(const crane_model *m, const crane_dims d, const double *pos, const double *vel,
-                       const double *acc, const double *q, const double *qd, crane_kin *k)
+CRANE_INLINE void kinematics_d(const crane_model *m, const crane_dims d, const double *pos,
+                               const double *vel, const double *acc, const double *q,
+                               const double *qd, crane_kin *k)
 {
     const int N = d.N, M = d.M, nb = d.nb, xo = d.ng - d.xoff;   /* xi = q + xo */
     for (int r = 0; r < 2; r++) {
@@ -103,7 +104,6 @@ CRANE_INLINE void kinematics_d(const crane_model *m, const crane_dims d, const d
         k->lam[r][as] = 1;
         col[nc++] = (crane_col){ix + xo, -1, {ex[0], ex[1], ex[2]}};
         col[nc++] = (crane_col){iy + xo, -1, {ey[0], ey[1], ey[2]}};
-        k->ncol[r] = nc;
         for (int i = 0; i < 3; i++) {
             k->g[r][as][i] = kap[i];
             k->V[r][as][i] = ed[i];
@@ -122,7 +122,7 @@ CRANE_INLINE void kinematics_d(const crane_model *m, const crane_dims d, const d
             k->gp[r][i] = gp; k->vp[r][i] = vp; k->p[r][i] = pp;
             memset(k->Jp[r][i], 0, (size_t)d.nx * sizeof(double));
         }
-        for (int c = 0; c < (d.gcols + d.M + 2); c++) {
+        for (int c = 0; c < d.ncol; c++) {
             const double sig = col[c].kind >= 0 ? rp->fend[col[c].kind] : lam_end;
             for (int i = 0; i < 3; i++) k->Jp[r][i][col[c].gc] = sig * col[c].u[i];
         }
@@ -138,7 +138,8 @@ void crane_kinematics(const crane_model *m, const double *pos, const double *vel
 /* ------------------------------------------------------ mass, forces, constraint */
 
 /* T^T x: the girder's deflections w(X_1), w(X_2), v(X_1), v(X_2) of the n-vector x */
-CRANE_INLINE void at_trolleys_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *x, double *t)
+CRANE_INLINE void at_trolleys_d(const crane_model *m, const crane_dims d, const crane_kin *k,
+                                const double *x, double *t)
 {
     const int N = d.N;
     for (int r = 0; r < 2; r++) {
@@ -151,7 +152,8 @@ CRANE_INLINE void at_trolleys_d(const crane_model *m, const crane_dims d, const 
 
 /* xi = E^T x: the girder's part of the n-vector x at the trolleys (if reduced), the rest
  * as is */
-CRANE_INLINE void to_reduced_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *x, double *xi)
+CRANE_INLINE void to_reduced_d(const crane_model *m, const crane_dims d, const crane_kin *k,
+                               const double *x, double *xi)
 {
     if (d.reduced) at_trolleys_d(m, d, k, x, xi);
     memcpy(xi + d.ng, x + d.xoff, (size_t)(d.nx - d.ng) * sizeof(double));
@@ -163,8 +165,8 @@ void crane_to_reduced(const crane_model *m, const crane_kin *k, const double *x,
 }
 
 /* x += E xi: a force on xi as generalized forces of q */
-CRANE_INLINE void add_from_reduced_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *xi,
-                             double *x)
+CRANE_INLINE void add_from_reduced_d(const crane_model *m, const crane_dims d,
+                                     const crane_kin *k, const double *xi, double *x)
 {
     const int N = d.N, ng = d.ng, xo = d.xoff - ng;
     if (d.reduced)
@@ -178,13 +180,14 @@ CRANE_INLINE void add_from_reduced_d(const crane_model *m, const crane_dims d, c
 /* Rope r's part of K and of the forces fx on xi (and of f: its elasticity). The cargo's
  * share of lug r is in Wc and wgc; its coupling to the other lug's acceleration bias is
  * C_12 fend_a gp_other, added to the bias of each basis function. */
-CRANE_INLINE void assemble_rope_d(const crane_model *m, const crane_dims d, const crane_kin *k, int r, const double *q,
-                          const double *qd, double *K, double *fx, double *f)
+CRANE_INLINE void assemble_rope_d(const crane_model *m, const crane_dims d, const crane_kin *k,
+                                  int r, const double *q, const double *qd, double *K,
+                                  double *fx, double *f)
 {
     const int M = d.M, nb = d.nb, nx = d.nx;
     const crane_rope *rp = &m->rope[r];
     const crane_col *col = k->col[r];
-    const int nc = (d.gcols + d.M + 2);
+    const int nc = d.ncol;
     const double *lam = k->lam[r], *go = k->gp[1 - r], c12 = m->C[1];
     double Wlam[MAXB], lWl = 0, Wg[MAXB][3], lamWg[3] = {0, 0, 0};
     for (int a = 0; a < nb; a++) {
@@ -238,16 +241,18 @@ CRANE_INLINE void assemble_rope_d(const crane_model *m, const crane_dims d, cons
 /* The cargo's coupling of the two lugs: C_12 (Jp_1^T Jp_2 + Jp_2^T Jp_1) over the columns of
  * rope 1 and rope 2, into K's lower triangle. Their columns are disjoint where the girder is
  * reduced; else they share the girder's, whose diagonal takes both terms. */
-CRANE_INLINE void assemble_lug_coupling_d(const crane_model *m, const crane_dims d, const crane_kin *k, double *K)
+CRANE_INLINE void assemble_lug_coupling_d(const crane_model *m, const crane_dims d,
+                                          const crane_kin *k, double *K)
 {
     const int nx = d.nx;
     const double c12 = m->C[1];
-    for (int c = 0; c < (d.gcols + d.M + 2); c++) {
+    for (int c = 0; c < d.ncol; c++) {
         const int a = k->col[0][c].gc;
         const double j0 = k->Jp[0][0][a], j1 = k->Jp[0][1][a], j2 = k->Jp[0][2][a];
-        for (int c2 = 0; c2 < (d.gcols + d.M + 2); c2++) {
+        for (int c2 = 0; c2 < d.ncol; c2++) {
             const int b = k->col[1][c2].gc;
-            const double v = c12 * (j0 * k->Jp[1][0][b] + j1 * k->Jp[1][1][b] + j2 * k->Jp[1][2][b]);
+            const double v = c12 * (j0 * k->Jp[1][0][b] + j1 * k->Jp[1][1][b]
+                                    + j2 * k->Jp[1][2][b]);
             if (a > b) K[a * nx + b] += v;
             else K[b * nx + a] += a == b ? 2 * v : v;
         }
@@ -261,8 +266,9 @@ CRANE_INLINE void assemble_lug_coupling_d(const crane_model *m, const crane_dims
  * Rope r contributes sum over its columns c, c' of (kappa_c Wc kappa_c') (u_c . u_c'):
  * Wc the Gram of the basis, mass-weighted, with the trolley in Wc[0][0] and the cargo's
  * share of its own lug (prepare.c). The cargo's coupling of the two lugs adds C_12 Jp_1^T Jp_2. */
-CRANE_INLINE void assemble_reduced_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *acc,
-                             const double *q, const double *qd, double *K, double *f)
+CRANE_INLINE void assemble_reduced_d(const crane_model *m, const crane_dims d,
+                                     const crane_kin *k, const double *acc, const double *q,
+                                     const double *qd, double *K, double *f)
 {
     const int N = d.N, n = d.n, nx = d.nx;
     double fx[MAXX];             /* the forces on xi */
@@ -322,8 +328,8 @@ void crane_assemble(const crane_model *m, const crane_kin *k, const double *acc,
 
 /* mass_solve's girder part: x_g, y_g from b_g and z = L^-1 b_r, Y = L^-1 Krg (X's rows:
  * z_x, z_y, then Y's 4 columns; it leaves z - Y T^T x_g in z, for the back substitution) */
-CRANE_INLINE int girder_solve_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *K,
-                        double X[][MAXX], double *x, double *y)
+CRANE_INLINE int girder_solve_d(const crane_model *m, const crane_dims d, const crane_kin *k,
+                                const double *K, double X[][MAXX], double *x, double *y)
 {
     const int N = d.N, nx = d.nx, nr = nx - 4;
     double (*Y)[MAXX] = X + 2, S[4][4], Z[16], G[2][2] = {{0, 0}, {0, 0}};
@@ -362,7 +368,7 @@ CRANE_INLINE int girder_solve_d(const crane_model *m, const crane_dims d, const 
             b[i] = (b[i] - k->S[0][i] * u[0] - k->S[1][i] * u[1]) / m->mgir;
             b[N + i] = (b[N + i] - k->S[0][i] * u[2] - k->S[1][i] * u[3]) / m->mgir;
         }
-        at_trolleys_d(m, d, k, b, t);             /* T^T x_g */
+        at_trolleys_d(m, d, k, b, t);        /* T^T x_g */
         for (int i = 0; i < nr; i++) z[i] -= Y[0][i] * t[0] + Y[1][i] * t[1] + Y[2][i] * t[2] + Y[3][i] * t[3];
     }
     return 0;
@@ -377,8 +383,8 @@ CRANE_INLINE int girder_solve_d(const crane_model *m, const crane_dims d, const 
  * mgir I + G S, G = T^T T: a factor of the ropes' size and one of 4, whatever the number of
  * girder modes. Without the reduction (N <= 2: xi = q), a Cholesky factor of M itself.
  * 0, or -1 if M is singular. */
-CRANE_INLINE int mass_solve_d(const crane_model *m, const crane_dims d, const crane_kin *k, const double *K, double *x,
-                      double *y)
+CRANE_INLINE int mass_solve_d(const crane_model *m, const crane_dims d, const crane_kin *k,
+                              const double *K, double *x, double *y)
 {
     const int nx = d.nx, ng = d.ng, nr = nx - ng, xo = d.xoff, nc = 2 + ng;
     double Lr[MAXX * MAXX], dinv[MAXX], X[6][MAXX];   /* z_x, z_y, then Y */
@@ -403,8 +409,8 @@ CRANE_INLINE int mass_solve_d(const crane_model *m, const crane_dims d, const cr
 
 /* constraint Phi = |p2 - p1|^2 - d^2: gradient (in q, n entries), time derivative and the
  * right-hand side of Phi_q q'' = rhs (the part of Phi'' not proportional to q'') */
-CRANE_INLINE void constraint_d(const crane_model *m, const crane_dims d, const crane_kin *k, double *Phiq, double *Phi,
-                      double *Phid, double *rhs)
+CRANE_INLINE void constraint_d(const crane_model *m, const crane_dims d, const crane_kin *k,
+                               double *Phiq, double *Phi, double *Phid, double *rhs)
 {
     double dp[3], dv[3], dg[3], Phix[MAXX];
     for (int i = 0; i < 3; i++) {
@@ -433,9 +439,10 @@ void crane_constraint(const crane_model *m, const crane_kin *k, double *Phiq, do
 }
 
 /* accelerations of the DAE in index-1 form; lambda the multiplier */
-CRANE_INLINE int solve_accelerations_d(const crane_model *m, const crane_dims d, const double *pos, const double *vel,
-                         const double *acc, const double *q, const double *qd,
-                         double *qdd, double *lambda, crane_kin *k)
+CRANE_INLINE int solve_accelerations_d(const crane_model *m, const crane_dims d,
+                                       const double *pos, const double *vel, const double *acc,
+                                       const double *q, const double *qd, double *qdd,
+                                       double *lambda, crane_kin *k)
 {
     const int n = d.n;
     double K[MAXX * MAXX], Phiq[MAXN], y[MAXN], Phi, Phid, rhs;

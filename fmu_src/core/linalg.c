@@ -70,7 +70,11 @@ CRANE_INLINE int lu_factor_n(double *A, int n, int *piv)
         piv[k] = p;
         if (!(big > 0) || isinf(big)) return -1;
         if (p != k)
-            CRANE_UNROLL for (int j = 0; j < n; j++) { double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t; }
+            CRANE_UNROLL for (int j = 0; j < n; j++) {
+                const double t = A[k * n + j];
+                A[k * n + j] = A[p * n + j];
+                A[p * n + j] = t;
+            }
         const double inv = 1 / A[k * n + k];
         for (int i = k + 1; i < n; i++) {
             const double l = A[i * n + k] * inv;

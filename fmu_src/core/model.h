@@ -37,9 +37,10 @@
  * coordinates, nb rope basis functions, and the coordinates xi of the mass matrix
  * (equations.c): with reduced = 1 the girder's deflections under the trolleys (ng = 4) and
  * q from index xoff = 2N on, else q itself (ng = 0, xoff = 0); nx of them, girder columns
- * per rope gcols. Reduced where that makes the mass matrix's system smaller (2N > 4). */
+ * per rope gcols, ncol columns of a rope's Jacobian in all. Reduced where that makes the
+ * mass matrix's system smaller (2N > 4). */
 typedef struct {
-    int N, M, n, nb, reduced, ng, xoff, nx, gcols;
+    int N, M, n, nb, reduced, ng, xoff, nx, gcols, ncol;
 } crane_dims;
 
 static inline crane_dims crane_dims_with(int N, int M, int reduced)
@@ -54,6 +55,7 @@ static inline crane_dims crane_dims_with(int N, int M, int reduced)
     d.xoff = reduced ? 2 * N : 0;
     d.nx = d.ng + d.n - d.xoff;
     d.gcols = reduced ? 2 : 2 * N;
+    d.ncol = d.gcols + M + 2;
     return d;
 }
 
@@ -177,7 +179,6 @@ typedef struct {
  * (m->reduced), else q itself; S[r][i] = sin(i pi X_r / L). */
 typedef struct {
     crane_col col[2][2 * MAXM + MAXM + 2];
-    int ncol[2];
     double S[2][MAXM];           /* girder mode shapes under each trolley */
     double lam[2][MAXB];         /* coefficients of s + u(s) over the basis */
     double g[2][MAXB][3];        /* basis bias accelerations */

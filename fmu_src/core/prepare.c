@@ -124,6 +124,11 @@ static void rope_shapes(double eta, int M, double *phi, double *dphi)
     }
 }
 
+/* The integrator's default tolerances: relative 1e-7, absolute 1e-9 (m, rad, m/s, rad/s:
+ * 1e-9 is 1e-7 of 1 cm or 10 mrad, the scale below which the motions do not matter). */
+#define DEFAULT_RTOL 1e-7
+#define ATOL_PER_RTOL 1e-2
+
 /* ---------------------------------------------------------------- preparation */
 
 static void prepare_rope(const double *par, int r, const double *gx, const double *gw,
@@ -148,12 +153,7 @@ static void prepare_rope(const double *par, int r, const double *gx, const doubl
             rp->wg[a] += mu_r * w * basis[a];
             for (int b = 0; b < nb; b++) rp->W[a * MAXB + b] += mu_r * w * basis[a] * basis[b];
         }
-        const double tension = F_static + mu_r * g * (l - s);     /* The integrator's default tolerances: relative 1e-7, absolute 1e-9 (m, rad, m/s, rad/s:
- * 1e-9 is 1e-7 of 1 cm or 10 mrad, the scale below which the motions do not matter). */
-#define DEFAULT_RTOL 1e-7
-#define ATOL_PER_RTOL 1e-2
-
-/* static tension P(s) */
+        const double tension = F_static + mu_r * g * (l - s);     /* static tension P(s) */
         for (int i = 0; i < M; i++) {
             rp->F[i] += w * tension * dphi[i] / l;
             for (int j = 0; j < M; j++) rp->K[i * MAXM + j] += EA * w * dphi[i] * dphi[j] / (l * l);
