@@ -9,7 +9,8 @@
 /* Each function below takes the crane's dimensions as a value, d, so that the compiler can
  * make a copy of it for given ones. BY_DIMS(m, statement) runs the statement with d as
  * constants for each number of rope modes M <= 3, with the girder reduced or not, and as
- * variables otherwise. */
+ * variables otherwise; and with all of d constant for the default crane (N, M = 3, 1: the
+ * paper's cases), whose girder loops then unroll too. */
 static crane_dims model_dims(const crane_model *m)
 {
     return crane_dims_of(m->N, m->M);
@@ -18,6 +19,7 @@ static crane_dims model_dims(const crane_model *m)
 #define DIMS_CASE(M, R, ...) \
     case 2 * M + R: { const crane_dims d = crane_dims_with(m->N, M, R); __VA_ARGS__; }
 #define BY_DIMS(m, ...) \
+    if ((m)->N == 3 && (m)->M == 1) { const crane_dims d = crane_dims_with(3, 1, 1); __VA_ARGS__; } \
     switch (2 * (m)->M + (m)->reduced) { \
     DIMS_CASE(0, 0, __VA_ARGS__) DIMS_CASE(0, 1, __VA_ARGS__) \
     DIMS_CASE(1, 0, __VA_ARGS__) DIMS_CASE(1, 1, __VA_ARGS__) \
