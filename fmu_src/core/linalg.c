@@ -137,7 +137,6 @@ void crane_lu_apply(const double *A, int n, const int *piv, double *b)
 }
 #undef CASE
 
-
 /* Solve A x = b in place (b becomes x) by LU with partial pivoting; A is overwritten.
  * Returns -1 if A is singular to working precision or x is not finite. */
 int crane_lu_solve(double *A, int n, double *b)
