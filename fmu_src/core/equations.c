@@ -20,7 +20,7 @@ static crane_dims model_dims(const crane_model *m)
     case 2 * M + R: { const crane_dims d = crane_dims_with(m->N, M, R); __VA_ARGS__; }
 #define BY_DIMS(m, ...) \
     if ((m)->N == 3 && (m)->M == 1) { const crane_dims d = crane_dims_with(3, 1, 1); __VA_ARGS__; } \
-    switch (2 * (m)->M + (m)->reduced) { \
+    switch (2 * (m)->M + crane_dims_of((m)->N, (m)->M).reduced) { \
     DIMS_CASE(0, 0, __VA_ARGS__) DIMS_CASE(0, 1, __VA_ARGS__) \
     DIMS_CASE(1, 0, __VA_ARGS__) DIMS_CASE(1, 1, __VA_ARGS__) \
     DIMS_CASE(2, 0, __VA_ARGS__) DIMS_CASE(2, 1, __VA_ARGS__) \
@@ -462,10 +462,8 @@ CRANE_INLINE int solve_accelerations_d(const crane_model *m, const crane_dims d,
     return CRANE_OK;
 }
 
-/* The evaluation the integrators repeat, compiled once more for each number of rope modes
- * M <= 3, with the girder reduced or not (then the sizes of the mass matrix's blocks and of
- * the ropes' loops are constants, and the compiler unrolls those loops): the same operations
- * in the same order, so the same bits as the general code. */
+/* The evaluation the integrators repeat, compiled for the crane's dimensions (BY_DIMS): the
+ * same operations in the same order as the general code, so the same bits. */
 int crane_solve_accelerations(const crane_model *m, const double *pos, const double *vel,
                               const double *acc, const double *q, const double *qd,
                               double *qdd, double *lambda, crane_kin *k)

@@ -82,8 +82,7 @@ typedef struct {
 
 struct crane_model {
     double par[CRANE_NPAR];      /* the parameters it was prepared from */
-    int N, M, n, nb;
-    int reduced, ng, xoff, nx, gcols;   /* crane_dims_of(N, M) */
+    int N, M, n, nb;             /* the rest of crane_dims_of(N, M) follows from N, M */
     double L, g, mp, d;
     double C[4];                 /* cargo inertia in the lug velocities (kg) */
     double mgir, mu;             /* girder modal mass mu L/2, mass per length */
@@ -176,7 +175,7 @@ typedef struct {
  * the trolley, w(X_r) = sum_i S_i(X_r) a_i (and v alike), so the rope's and the cargo's
  * Jacobians are kept in the coordinates xi = E^T q (docs/model.md, "Mass matrix"): xi =
  * (w(X_1), w(X_2), v(X_1), v(X_2), q's rope coordinates) where that is shorter than q
- * (m->reduced), else q itself; S[r][i] = sin(i pi X_r / L). */
+ * (crane_dims' reduced), else q itself; S[r][i] = sin(i pi X_r / L). */
 typedef struct {
     crane_col col[2][2 * MAXM + MAXM + 2];
     double S[2][MAXM];           /* girder mode shapes under each trolley */

@@ -15,6 +15,7 @@ static double inextensible_tension(const crane_model *m, const crane_kin *k,
                                    const double *xdd, double lam, int r)
 {
     const int as = m->M + 1;
+    const crane_dims d = crane_dims_of(m->N, m->M);
     const crane_rope *rp = &m->rope[r];
     const double *e = k->P[r][as], *ed = k->V[r][as];
     double T_lug = 0, cdd_e = 0, ed2 = 0;
@@ -22,14 +23,14 @@ static double inextensible_tension(const crane_model *m, const crane_kin *k,
         double F = -(i == 2 ? 0.5 * m->mp * m->g : 0);
         for (int l = 0; l < 2; l++) {
             double pdd = k->gp[l][i];
-            for (int c = 0; c < m->nx; c++) pdd += k->Jp[l][i][c] * xdd[c];
+            for (int c = 0; c < d.nx; c++) pdd += k->Jp[l][i][c] * xdd[c];
             F += m->C[2 * r + l] * pdd;
         }
         const double dp = k->p[1][i] - k->p[0][i];
         F += lam * (r == 1 ? 2 * dp : -2 * dp);   /* dPhi/dp_r */
         T_lug -= e[i] * F;                          /* the rope pulls the lug towards the trolley */
         double cdd = k->g[r][0][i];
-        for (int c = 0; c < m->gcols; c++) cdd += k->col[r][c].u[i] * xdd[k->col[r][c].gc];
+        for (int c = 0; c < d.gcols; c++) cdd += k->col[r][c].u[i] * xdd[k->col[r][c].gc];
         cdd_e += cdd * e[i];
         ed2 += ed[i] * ed[i];
     }

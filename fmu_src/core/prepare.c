@@ -214,7 +214,6 @@ int crane_prepare(crane_model *m, const double *par, crane_message *msg)
     const crane_dims d = crane_dims_of((int)par[CRANE_PAR_GIRDER_MODES],
                                        (int)par[CRANE_PAR_ROPE_MODES]);
     w.N = d.N; w.M = d.M; w.n = d.n; w.nb = d.nb;
-    w.reduced = d.reduced; w.ng = d.ng; w.xoff = d.xoff; w.nx = d.nx; w.gcols = d.gcols;
     w.L = par[CRANE_PAR_GIRDER_L];
     w.g = par[CRANE_PAR_G];
     w.mp = par[CRANE_PAR_CARGO_M];

@@ -23,9 +23,10 @@ static double det_pow(double x, double y)
 #define FAC_SHRINK 5.0 /* step ratio bounds per step: h_new / h in [1/5, 8] */
 #define FAC_GROW 0.125
 /* A step up to this factor longer than proposed lands on t_end rather than leaving a short
- * remainder (not right after a rejection): the error test still decides. Measured on the industrial cranes of
- * benchmarks/bench_instructions.py at 10-ms intervals: 3.5-5.5 % fewer instructions than
- * with 1.01, as fewer steps and factorizations outweigh the Newton iterations they add. */
+ * remainder (not right after a rejection): the error test still decides. Measured on the
+ * industrial cranes of benchmarks/bench_instructions.py at 10-ms intervals: 3.5-5.5 % fewer
+ * instructions than with 1.01, as fewer steps and factorizations outweigh the Newton
+ * iterations they add. */
 #define STRETCH 1.2
 #define UROUND DBL_EPSILON
 
