@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "dop853.h"
+#include "linalg.h"
 #include "model.h"
 
 /* The lower-order pairs, with their FSAL stage (scipy's RK45 and RK23 tables): one
@@ -45,7 +46,8 @@ typedef struct {
     const double *acc, *drv0;
     double t0;
     double *nfev;
-    crane_kin k;
+    crane_kin k;          /* the kinematics of the last evaluation */
+    int kin_new;          /* ... which was at a trial's new point (time and state) */
 } call;
 
 static void set_call(call *c, const crane_model *m, const double *acc, const dop853_state *d,
@@ -56,17 +58,19 @@ static void set_call(call *c, const crane_model *m, const double *acc, const dop
     c->drv0 = d->seg_drv0;
     c->t0 = d->seg_t0;
     c->nfev = nfev;
+    c->kin_new = 0;
 }
 
 static int eval(call *c, double t, const double *y, double *f)
 {
     ++*c->nfev;
+    c->kin_new = 0;
     return crane_rhs(c->m, c->drv0, c->acc, t - c->t0, y, f, f + 2 * c->m->n, &c->k);
 }
 
 /* y + h sum_p a[p] K[p] over the first `stages` stages, into out (ny entries) */
-static void combine(int ny, const double *y, double h, const double *a, int stages,
-                    double K[][MAXY + 1], double *out)
+CRANE_INLINE void combine_n(int ny, const double *y, double h, const double *a, int stages,
+                            double K[][MAXY + 1], double *out)
 {
     double sum[MAXY + 1];
     memset(sum, 0, (size_t)ny * sizeof(double));
@@ -78,11 +82,21 @@ static void combine(int ny, const double *y, double h, const double *a, int stag
     for (int i = 0; i < ny; i++) out[i] = y[i] + h * sum[i];
 }
 
-/* One trial step of size h from the integrator's point (K[0] = f there): the stages, the
- * new point ynew (its multiplier's integral in ynew[ny]) and f there in K[DOP_S]. Returns
- * the error measure (accept if <= 1), INFINITY if an evaluation failed (in *status). */
-static double trial(call *c, const dop853_state *d, double h, double K[][MAXY + 1],
-                    double *ynew, int *status)
+/* compiled apart for the default crane's 24 states, whose sums then stay in registers */
+static void combine(int ny, const double *y, double h, const double *a, int stages,
+                    double K[][MAXY + 1], double *out)
+{
+    if (ny == 24) combine_n(24, y, h, a, stages, K, out);
+    else combine_n(ny, y, h, a, stages, K, out);
+}
+
+/* One trial step of size h from the integrator's point (K[0] = f there) to t_new: the
+ * stages, the new point ynew (its multiplier's integral in ynew[ny]) and f there in K[DOP_S],
+ * evaluated at t_new itself, the time the point will have, so that settle can reuse that
+ * evaluation's kinematics. Returns the error measure (accept if <= 1), INFINITY if an
+ * evaluation failed (in *status). */
+static double trial(call *c, const dop853_state *d, double h, double t_new,
+                    double K[][MAXY + 1], double *ynew, int *status)
 {
     const crane_model *m = c->m;
     const int ny = 2 * m->n;
@@ -97,7 +111,8 @@ static double trial(call *c, const dop853_state *d, double h, double K[][MAXY + 
     for (int p = 0; p < DOP_S; p++) lam_integral += DOP_B[p] * K[p][ny];
     ynew[ny] = h * lam_integral;
     if (!crane_all_finite(ynew, ny)) return INFINITY;
-    if ((*status = eval(c, d->t + h, ynew, K[DOP_S]))) return INFINITY;
+    if ((*status = eval(c, t_new, ynew, K[DOP_S]))) return INFINITY;
+    c->kin_new = 1;
     double e5 = 0, e3 = 0;
     for (int i = 0; i < ny; i++) {
         double s5 = 0, s3 = 0;
@@ -111,11 +126,12 @@ static double trial(call *c, const dop853_state *d, double h, double K[][MAXY + 
     return isfinite(err) ? err : INFINITY;
 }
 
-/* One step of a lower-order pair over h from the integrator's point (K[0] = f there): the
- * new point into ynew, f there into K[p->stages]; the error measure (max norm, as DOP853's),
- * INFINITY if an evaluation failed (in *status). */
+/* One step of a lower-order pair from the integrator's point (K[0] = f there) to t_new =
+ * d->t + h: the new point into ynew, f there (at t_new itself, as in trial) into
+ * K[p->stages]; the error measure (max norm, as DOP853's), INFINITY if an evaluation failed
+ * (in *status). */
 static double low_trial(call *c, const dop853_state *d, const rk_pair *p, double h,
-                        double K[][MAXY + 1], double *ynew, int *status)
+                        double t_new, double K[][MAXY + 1], double *ynew, int *status)
 {
     const crane_model *m = c->m;
     const int ny = 2 * m->n, S = p->stages;
@@ -127,7 +143,8 @@ static double low_trial(call *c, const dop853_state *d, const rk_pair *p, double
     }
     combine(ny, d->y, h, p->b, S, K, ynew);
     if (!crane_all_finite(ynew, ny)) return INFINITY;
-    if ((*status = eval(c, d->t + h, ynew, K[S]))) return INFINITY;
+    if ((*status = eval(c, t_new, ynew, K[S]))) return INFINITY;
+    c->kin_new = 1;
     double err = 0;
     for (int i = 0; i < ny; i++) {
         double e = 0;
@@ -138,23 +155,23 @@ static double low_trial(call *c, const dop853_state *d, const rk_pair *p, double
     return isfinite(err) ? err : INFINITY;
 }
 
-/* The interpolant of the accepted step h from the integrator's point (still the step's
- * start) to ynew: three more evaluations (scipy's Dop853 _dense_output_impl). Component ny
- * interpolates the multiplier's integral, so its derivative is the multiplier. */
-static int build_dense(call *c, dop853_state *d, double h, double K[16][MAXY + 1],
-                       const double *ynew)
+/* The interpolant of the accepted step h from (t0, y0), the step's start, to ynew: three
+ * more evaluations (scipy's Dop853 _dense_output_impl). Component ny interpolates the
+ * multiplier's integral, so its derivative is the multiplier. */
+static int build_dense(call *c, dop853_state *d, double t0, const double *y0, double h,
+                       double K[16][MAXY + 1], const double *ynew)
 {
     const int ny = 2 * c->m->n, nc = ny + 1;
     double ytmp[MAXY];
     for (int s = 0; s < 3; s++) {
-        combine(ny, d->y, h, DOP_A_EXTRA[s], DOP_S + 1 + s, K, ytmp);
-        const int status = eval(c, d->t + DOP_C_EXTRA[s] * h, ytmp, K[DOP_S + 1 + s]);
+        combine(ny, y0, h, DOP_A_EXTRA[s], DOP_S + 1 + s, K, ytmp);
+        const int status = eval(c, t0 + DOP_C_EXTRA[s] * h, ytmp, K[DOP_S + 1 + s]);
         if (status) return status;
     }
     for (int i = 0; i < nc; i++) {
-        const double y0 = i < ny ? d->y[i] : 0, dy = i < ny ? ynew[i] - y0 : ynew[i];
+        const double yi = i < ny ? y0[i] : 0, dy = i < ny ? ynew[i] - yi : ynew[i];
         double *D = d->dense + i;   /* row r at D[r * nc] */
-        D[0] = y0;
+        D[0] = yi;
         D[nc] = dy;
         D[2 * nc] = h * K[0][i] - dy;
         D[3 * nc] = 2 * dy - h * (K[DOP_S][i] + K[0][i]);
@@ -164,7 +181,7 @@ static int build_dense(call *c, dop853_state *d, double h, double K[16][MAXY + 1
             D[(4 + r) * nc] = h * sum;
         }
     }
-    d->dense_t0 = d->t;
+    d->dense_t0 = t0;
     d->dense_h = h;
     return CRANE_OK;
 }
@@ -176,33 +193,41 @@ static void interpolate(const crane_model *m, const dop853_state *d, double t, d
 {
     const int n = m->n, ny = 2 * n;
     const double x = (t - d->dense_t0) / d->dense_h;
-    double deriv[MAXY + 1];
     const int nc = ny + 1;
     for (int i = 0; i < nc; i++) {
         const double *D = d->dense + i;
         double v = 0, dv = 0;
+        if (i < n) {   /* q: its derivative, q', is interpolated itself */
+            for (int j = 7; j >= 1; j--) v = (v + D[j * nc]) * ((7 - j) % 2 == 0 ? x : 1 - x);
+            y[i] = D[0] + v;
+            continue;
+        }
         for (int j = 7; j >= 1; j--) {   /* F6 .. F0, times x and 1 - x by turns */
             v += D[j * nc];
             if ((7 - j) % 2 == 0) { dv = dv * x + v; v *= x; }
             else { dv = dv * (1 - x) - v; v *= 1 - x; }
         }
-        if (i < ny) y[i] = D[0] + v;
-        deriv[i] = dv / d->dense_h;
+        if (i < ny) {
+            y[i] = D[0] + v;
+            f[i] = dv / d->dense_h;
+        } else {
+            *lam = dv / d->dense_h;
+        }
     }
     memcpy(f, y + n, (size_t)n * sizeof(double));
-    memcpy(f + n, deriv + n, (size_t)n * sizeof(double));
-    *lam = deriv[ny];
 }
 
 /* after an accepted step: back onto Phi = 0, Phi' = 0 if the point drifted (f there is
- * then stale), swing in range */
-static int settle(call *c, dop853_state *d)
+ * then stale), swing in range. at_new: the point is the last trial's new point, whose
+ * kinematics the last evaluation left if it was the trial's (kin_new) */
+static int settle(call *c, dop853_state *d, int at_new)
 {
     const crane_model *m = c->m;
     const int n = m->n;
     double pos[3], vel[3], Phiq[MAXN], Phi, Phid, rc;
     crane_drives_at(c->drv0, c->acc, d->t - c->t0, pos, vel);
-    crane_kinematics(m, pos, vel, c->acc, d->y, d->y + n, &c->k);
+    if (!(at_new && c->kin_new)) crane_kinematics(m, pos, vel, c->acc, d->y, d->y + n, &c->k);
+    c->kin_new = 0;   /* d->y may now move (projection) */
     crane_constraint(m, &c->k, Phiq, &Phi, &Phid, &rc);
     if (fabs(Phi) > 1e-13 * m->d * m->d || fabs(Phid) > 1e-12 * m->d * m->d) {
         const int status = crane_project(m, pos, vel, c->acc, d->y, d->y + n, &c->k);
@@ -235,7 +260,7 @@ static int low_step(call *c, crane_state *w, int i, double t_end, double K[][MAX
         d->f_valid = 1;
     }
     memcpy(K[0], d->f, (size_t)(ny + 1) * sizeof(double));
-    const double err = low_trial(c, d, p, dt, K, ynew, &status);   /* failed: err infinite */
+    const double err = low_trial(c, d, p, dt, t_end, K, ynew, &status);   /* failed: err infinite */
     d->low_h[i] = dt * (err == 0 ? 5 : isfinite(err) ? fmin(5, 0.9 * crane_det_pow(err, -1.0 / p->order)) : 0.2);
     if (!(err <= 1)) {
         w->nreject++;
@@ -246,7 +271,7 @@ static int low_step(call *c, crane_state *w, int i, double t_end, double K[][MAX
     memcpy(d->f, K[p->stages], (size_t)(ny + 1) * sizeof(double));
     w->nstep++;
     *done = 1;
-    return settle(c, d);
+    return settle(c, d, 1);
 }
 
 /* A communication interval that no step will cross (docs/model.md, "Integrator"): one step of
@@ -310,7 +335,7 @@ static int restart(const crane_model *m, crane_state *w, const double *acc, int 
     double nfev = 0;
     call c;
     set_call(&c, m, acc, d, &nfev);
-    return settle(&c, d);
+    return settle(&c, d, 0);
 }
 
 /* Integrate the state w from w->t to t_end with the drive accelerations acc held
@@ -358,7 +383,8 @@ int crane_dop853_advance(const crane_model *m, crane_state *w, double t_end, con
             d->f_valid = 1;
         }
         memcpy(K[0], d->f, (size_t)(ny + 1) * sizeof(double));
-        const double err = trial(&c, d, hs, K, ynew, &status);
+        const double t_new = last ? t_end : d->t + hs;
+        const double err = trial(&c, d, hs, t_new, K, ynew, &status);
         if (err <= 1) {
             /* a step of its own size: PI control (DOP853.f's form), which steadies the step
              * where stability, not accuracy, limits it (the crane's fastest mode), where
@@ -372,13 +398,18 @@ int crane_dop853_advance(const crane_model *m, crane_state *w, double t_end, con
                 fac = fmin(5, fmax(0.2, 0.9 * crane_det_pow(e, -PI_ALPHA) * crane_det_pow(e_old, PI_BETA)));
                 d->err_old = e;
             }
-            if (!last && d->t + hs > t_end && (status = build_dense(&c, d, hs, K, ynew)))
-                return status;
-            d->t = last ? t_end : d->t + hs;
+            /* a step across t_end gets its interpolant, after settle: settle first reuses
+             * the kinematics of the trial's last evaluation */
+            const int crossed = !last && d->t + hs > t_end;
+            const double t0 = d->t;
+            double y0[MAXY];
+            if (crossed) memcpy(y0, d->y, (size_t)ny * sizeof(double));
+            d->t = t_new;
             memcpy(d->y, ynew, (size_t)ny * sizeof(double));
             memcpy(d->f, K[DOP_S], (size_t)(ny + 1) * sizeof(double));
             w->nstep++;
-            if ((status = settle(&c, d))) return status;
+            if ((status = settle(&c, d, 1))) return status;
+            if (crossed && (status = build_dense(&c, d, t0, y0, hs, K, ynew))) return status;
             double h_next = hs * fac;
             if (rejected) h_next = fmin(h_next, hs);   /* no growth right after a rejection */
             rejected = 0;
