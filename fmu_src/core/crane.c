@@ -121,25 +121,40 @@ static void copy_used(const crane_model *m, crane_state *dst, const crane_state 
     memcpy((char *)dst + rest, (const char *)src + rest, sizeof *src - rest);
 }
 
+/* t rounded to whole nanoseconds (libcosim's clock) below 1e6 s: importers that compute the
+ * same communication times differently (k h against t += h) pass times a few ulp apart, and
+ * the integrator's steps across held points follow the exact times, so that these few ulp
+ * used to move a run by up to the integrator's tolerance */
+static double on_clock(double t)
+{
+    return fabs(t) < 1e6 ? floor(t * 1e9 + 0.5) / 1e9 : t;
+}
+
 int crane_step(const crane_model *m, crane_state *s, double t_end, const double *acc,
                double *out, crane_message *msg)
 {
     crane_clear_message(msg);
+    if (isfinite(t_end)) t_end = on_clock(t_end);
     int status = check_step(m, s, t_end, acc, msg);
     if (status) return status;
     /* the state is advanced in place; on failure it is put back from this copy of the
      * bytes the method uses (one copy per step, not two: a step seldom fails) */
+    /* inputs within a few ulp of the last step's count as held (crane_held_acc); the step
+     * then uses the last step's values themselves, so that an importer's interpolation noise
+     * (fmpy's w0 a + (1 - w0) a) leaves no trace in the results */
+    double used[3];
+    memcpy(used, s->f_valid && crane_held_acc(acc, s->acc_end) ? s->acc_end : acc, sizeof used);
     const int stiff = s->method == CRANE_STIFF;
     crane_state before;
     copy_used(m, &before, s);
-    status = stiff ? crane_radau5_advance(m, s, t_end, acc) : crane_dop853_advance(m, s, t_end, acc);
+    status = stiff ? crane_radau5_advance(m, s, t_end, used) : crane_dop853_advance(m, s, t_end, used);
     if (status == CRANE_TOO_MANY_STEPS) {
         status = crane_too_many_steps(m, s, t_end, msg);   /* at the step size reached */
     } else if (status) {
         status = crane_fail(msg, status, -1, "integration from t = %.6g s to %.6g s failed: %s",
                             before.t, t_end, crane_status_text(status));
     } else {
-        memcpy(s->acc, acc, sizeof s->acc);
+        memcpy(s->acc, used, sizeof s->acc);
         double tmp[CRANE_NOUT];
         if (!(status = crane_outputs(m, s, tmp, msg))
             && !(status = crane_check_range_step(m, s, tmp, msg)))

@@ -104,14 +104,15 @@ def test_libcosim_runs_the_archive_as_the_osp_file(archive, osp_run):
 
 def test_fmpy_runs_the_archive_as_the_osp_file(archive, osp_run):
     """fmpy's SSP support (read_ssd, instantiate_fmu, do_step) in libcosim's order with
-    its initial transfer: the OSP run to round-off (1e-9 of each signal's range)."""
+    its initial transfer: bit for bit the OSP run (its times are k h, libcosim's the
+    difference of nanosecond counts; the core rounds both to whole nanoseconds)."""
     r = closed_loop_ssp.run_fmpy(archive, DURATION, STEP, fmpy_loop=True)
     assert len(r) == len(osp_run)
     np.testing.assert_allclose(r["time"], osp_run["time"], rtol=0, atol=1e-9)
     assert set(r.dtype.names[1:]) == set(closed_loop.MEASURED) | {f"controller.{c}" for c in closed_loop.COMMANDS}
     worst = differences(r, osp_run, r.dtype.names[1:])
     print(f"fmpy SSP vs libcosim OSP: largest difference {max(worst.values()):.3g} of a signal's range")
-    assert max(worst.values()) <= 1e-9, worst
+    assert max(worst.values()) == 0.0, worst
 
 
 def _simulate_ssp_against_the_loop_without_initial_transfer(archive):
@@ -120,24 +121,20 @@ def _simulate_ssp_against_the_loop_without_initial_transfer(archive):
     return differences(r, without, r.dtype.names[1:])
 
 
-@pytest.mark.xfail(strict=True, reason="since the integrator continues across held points, "
-                   "ulp-different communication times move a run by 4.7e-8 (not root-caused)")
-def test_simulate_ssp_repeats_the_loop_without_initial_transfer_to_round_off(archive):
+def test_simulate_ssp_repeats_the_loop_without_initial_transfer_bit_for_bit(archive):
+    """simulate_ssp's time is t += h, the loop's k h: the same bits, as the core rounds the
+    times to whole nanoseconds (docs/model.md, "Integrator"; 4.7e-8 of a range apart before)."""
     same = _simulate_ssp_against_the_loop_without_initial_transfer(archive)
-    assert max(same.values()) <= 1e-9, same
+    print(f"simulate_ssp vs the loop: largest difference {max(same.values()):.3g} of a range")
+    assert max(same.values()) == 0.0, same
 
 
 def test_fmpys_simulate_ssp_differs_only_by_the_initial_transfer(archive, osp_run):
     """fmpy.ssp.simulate_ssp as it is starts every connection at 0, not at the FMUs'
     initial outputs: in its first step the controller sees the trolleys at x = 0 m instead
     of 4 and 6.5 m and plans a move from there. That is the whole difference: the loop of
-    the test above without the initial transfer repeats simulate_ssp to round-off (its
+    the test above without the initial transfer repeats simulate_ssp bit for bit (its
     time is t += h, the loop's k h), and the difference to the OSP run is large (printed)."""
-    same = _simulate_ssp_against_the_loop_without_initial_transfer(archive)
-    # to the integrator's tolerance: the two loops' times differ in the last bits (t += h
-    # against k h), and the integrator's steps across held points follow the communication
-    # times (measured 4.7e-8 of a range; see the strict xfail below)
-    assert max(same.values()) <= 1e-6, same
     r = closed_loop_ssp.run_fmpy(archive, DURATION, STEP)
     worst = differences(r, osp_run, r.dtype.names[1:])
     print("fmpy simulate_ssp vs libcosim OSP: " + ", ".join(f"{n} {w:.2g}" for n, w in worst.items()))

@@ -250,29 +250,19 @@ def test_win64_dll_under_wine_equals_linux_bit_for_bit(method, md, unzipped, bas
         np.testing.assert_array_equal(result[name], expected[name], err_msg=name)
 
 
-def _libcosim_and_fmpy_error(fmu):
-    values = run_libcosim(fmu, GIRDER_TRAVEL, IN_VR[0], OUT_VR, 20.0)["values"]
+def test_libcosim_equals_fmpy_bit_for_bit(standalone_fmu):
+    """libcosim (a C++ importer, times from nanosecond counts, inputs set only where they
+    change) runs 20 s of the girder travel with the same bits as fmpy's simulate_fmu (times
+    k h, its input signal interpolated at every point, one unit in the last place off at
+    some): the core rounds the times to whole nanoseconds and integrates a held input with
+    its held value (docs/model.md, "Integrator"). Before, 5.9e-10 of a range apart."""
+    values = run_libcosim(standalone_fmu, GIRDER_TRAVEL, IN_VR[0], OUT_VR, 20.0)["values"]
     result = {n: np.array(v) for n, v in zip(OUTPUT_NAMES, values)}
-    reference = simulate_fmu(str(fmu), stop_time=20.0, output_interval=DT,
+    reference = simulate_fmu(str(standalone_fmu), stop_time=20.0, output_interval=DT,
                              input=input_signal(GIRDER_TRAVEL, 20.0))[1:]
     assert len(result["cargo.z"]) == len(reference) == 2000
-    return max_error(result, reference)
-
-
-@pytest.mark.xfail(strict=True, reason="since the integrator continues across held points, "
-                   "libcosim and fmpy differ by 5.9e-10 of a range (not root-caused)")
-def test_libcosim_equals_fmpy(standalone_fmu):
-    """libcosim (a C++ importer) runs 20 s of the girder travel as fmpy does, to 1e-12 (it
-    did while the integrator restarted at every communication point)."""
-    err, name = _libcosim_and_fmpy_error(standalone_fmu)
-    assert err <= 1e-12, (name, err)
-
-
-def test_libcosim_agrees_with_fmpy_to_the_integrators_tolerance(standalone_fmu):
-    """The same run agrees to the integrator's tolerance (rtol 1e-7): measured 5.9e-10 of a
-    signal's range."""
-    err, name = _libcosim_and_fmpy_error(standalone_fmu)
-    assert err <= 1e-8, (name, err)
+    for name in OUTPUT_NAMES:
+        np.testing.assert_array_equal(result[name], reference[name], err_msg=name)
 
 
 # --------------------------------------------------------------------------- states

@@ -187,3 +187,43 @@ def test_restored_stiff_state_between_internal_steps_repeats_bit_for_bit():
         model.advance((k + 1) * dt, held(k * dt) if k < 90 else changing(k * dt))
         again.append(model.outputs())
     assert np.array_equal(np.array(first), np.array(again))
+
+
+def run_with_times(times, accel, params=MOVING):
+    """outputs after each step to the given communication times (s)"""
+    model = CraneModel(params)
+    rows, t = [], 0.0
+    for t_next in times:
+        model.advance(t_next, accel(t))
+        rows.append(model.outputs())
+        t = t_next
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("params", [MOVING, STEEL], ids=["explicit", "stiff"])
+@pytest.mark.parametrize("dt", [0.01, 0.001])
+def test_times_a_few_ulp_apart_give_the_same_bits(params, dt):
+    """Importers compute the same communication times differently (k h, t += h, the
+    difference of two nanosecond counts); the steps across held points follow the exact
+    times, so the core rounds them to whole nanoseconds: the same bits for each."""
+    n = round(3.0 / dt)
+    by_product = [(k + 1) * dt for k in range(n)]
+    by_sum = list(np.cumsum(np.full(n, dt)))
+    assert by_product != by_sum                  # they do differ in the last bits
+    accel = lambda t: held(round(t / dt) * dt)   # the same inputs at the same point
+    a = run_with_times(by_product, accel, params)
+    b = run_with_times(by_sum, accel, params)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_an_input_moved_by_one_ulp_gives_the_same_bits():
+    """fmpy's input interpolation (w0 a + (1 - w0) a) moves a held input by one unit in the
+    last place at some points; the core counts that as held and integrates the held value
+    itself, so that such an importer gets the bits of the exact inputs."""
+    dt, n = 0.01, 300
+    times = [(k + 1) * dt for k in range(n)]
+    exact = lambda t: held(round(t / dt) * dt)
+    wobbly = lambda t: tuple(math.nextafter(a, math.inf) if a and round(t / dt) % 3 == 1 else a
+                             for a in exact(t))   # w0 0 + w1 0 is 0: zeros do not move
+    assert wobbly(0.01) != exact(0.01)
+    np.testing.assert_array_equal(run_with_times(times, exact), run_with_times(times, wobbly))

@@ -106,18 +106,16 @@ def test_controller_fmu_is_valid(fmus):
 
 def test_libcosim_equals_the_fmpy_master(fmus, runs, tmp_path):
     """The same FMI calls in the same order (Jacobi: step both, then exchange), so equal
-    (test_controller_fmu.py: the commands bit for bit); here every signal, to 1e-9 of its
-    range."""
+    (test_controller_fmu.py: the commands bit for bit); here every signal bit for bit,
+    though libcosim's times (differences of nanosecond counts) and fmpy's (k h) differ in
+    the last bits: the crane rounds them to whole nanoseconds (docs/model.md, "Integrator")."""
     crane_start, start = _starts("trolley", "lqr")
     osp = closed_loop.write_osp(tmp_path / "OspSystemStructure.xml", *fmus, crane_start, start, STEP, DURATION)
     r = closed_loop.run_libcosim(osp, DURATION, STEP)
     ref = runs["trolley", "lqr"]
     assert np.allclose(r["time"], ref["time"], rtol=0, atol=1e-9)
-    names = [n for n in ref.dtype.names[1:] if n != "constraintResidual"]  # round-off itself
-    worst = max(np.max(np.abs(r[n] - ref[n])) / np.ptp(ref[n]) for n in names if np.ptp(ref[n]) > 0)
-    print(f"libcosim vs fmpy: largest difference {worst:.3g} of a signal's range")
-    assert worst <= 1e-9
-    assert np.max(np.abs(r["constraintResidual"])) < 1e-12
+    for name in ref.dtype.names[1:]:
+        np.testing.assert_array_equal(r[name], ref[name], err_msg=name)
 
 
 def test_shipped_system_structure_is_generated(tmp_path):
