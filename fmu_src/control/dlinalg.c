@@ -168,16 +168,8 @@ int dl_svd(int m, int n, const double *a, double *u, double *s, double *v)
                 const double zeta = (beta - alpha) / (2.0 * gamma);
                 const double t = (zeta >= 0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
                 const double c = 1.0 / sqrt(1.0 + t * t), sn = c * t;
-                for (int k = 0; k < m; k++) {
-                    const double x = uu[k * n + p], y = uu[k * n + q];
-                    uu[k * n + p] = c * x - sn * y;
-                    uu[k * n + q] = sn * x + c * y;
-                }
-                for (int k = 0; k < n; k++) {
-                    const double x = vv[k * n + p], y = vv[k * n + q];
-                    vv[k * n + p] = c * x - sn * y;
-                    vv[k * n + q] = sn * x + c * y;
-                }
+                crane_rotate(uu, m, n, 1, p, q, c, sn);   /* the core's (linalg.c) */
+                crane_rotate(vv, n, n, 1, p, q, c, sn);
             }
     }
     if (converged) {

@@ -157,6 +157,20 @@ int crane_lu_solve(double *A, int n, double *b)
  * few n^3 per sweep) but unconditionally convergent. Returns -1 if A is not finite or it
  * does not converge in 100 sweeps. The one eigensolver of the C code (the controller's
  * dl_sym_eigen sorts its result). */
+/* Columns p, q of X (or rows: the strides say which) turned by the plane rotation (c, s):
+ * x_p <- c x_p - s x_q, x_q <- s x_p + c x_q over `len` entries `step` apart, x_j's first
+ * at j * stride. The Jacobi rotations of the eigensolver here and of the controller's SVD
+ * (fmu_src/control/dlinalg.c). */
+void crane_rotate(double *X, int len, int step, int stride, int p, int q, double c, double s)
+{
+    for (int k = 0; k < len; k++) {
+        double *xp = X + k * step + p * stride, *xq = X + k * step + q * stride;
+        const double x = *xp, y = *xq;
+        *xp = c * x - s * y;
+        *xq = s * x + c * y;
+    }
+}
+
 int crane_symmetric_eigen(double *A, int n, double *V, double *w)
 {
     for (int i = 0; i < n * n; i++)
@@ -174,22 +188,10 @@ int crane_symmetric_eigen(double *A, int n, double *V, double *w)
                 const double theta = (A[q * n + q] - A[p * n + p]) / (2 * apq);
                 const double t = (theta >= 0 ? 1 : -1) / (fabs(theta) + sqrt(theta * theta + 1));
                 const double c = 1 / sqrt(t * t + 1), s = t * c;
-                for (int k = 0; k < n; k++) {     /* A <- A G (columns p, q) */
-                    const double akp = A[k * n + p], akq = A[k * n + q];
-                    A[k * n + p] = c * akp - s * akq;
-                    A[k * n + q] = s * akp + c * akq;
-                }
-                for (int k = 0; k < n; k++) {     /* A <- G^T A (rows p, q) */
-                    const double apk = A[p * n + k], aqk = A[q * n + k];
-                    A[p * n + k] = c * apk - s * aqk;
-                    A[q * n + k] = s * apk + c * aqk;
-                }
+                crane_rotate(A, n, n, 1, p, q, c, s);    /* A <- A G (columns p, q) */
+                crane_rotate(A, n, 1, n, p, q, c, s);    /* A <- G^T A (rows p, q) */
                 A[p * n + q] = A[q * n + p] = 0;
-                for (int k = 0; k < n; k++) {     /* V <- V G */
-                    const double vkp = V[k * n + p], vkq = V[k * n + q];
-                    V[k * n + p] = c * vkp - s * vkq;
-                    V[k * n + q] = s * vkp + c * vkq;
-                }
+                crane_rotate(V, n, n, 1, p, q, c, s);    /* V <- V G */
             }
         if (!rotated) {
             for (int i = 0; i < n; i++) w[i] = A[i * n + i];

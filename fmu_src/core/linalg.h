@@ -21,6 +21,7 @@ int crane_lu_factor(double *A, int n, int *piv);
 void crane_lu_apply(const double *A, int n, const int *piv, double *b);
 #define CRANE_LU_SOLVE_MAX 128   /* largest n of crane_lu_solve */
 int crane_lu_solve(double *A, int n, double *b);
+void crane_rotate(double *X, int len, int step, int stride, int p, int q, double c, double s);
 int crane_symmetric_eigen(double *A, int n, double *V, double *w);
 
 #endif
