@@ -12,11 +12,14 @@ in libcosim from its system structure file; in the C host ``benchmarks/closed_lo
 (compiled with the FMUs' zig), the crane alone fed the recorded commands and the closed loop,
 each the best of N runs of its step loop. Prints wall times, real-time factors and the
 controller's added cost relative to the crane's (goal: at most 5 % in libcosim and in the C
-host), and writes them with the machine, the date and the load to FILE (default
-``benchmarks/results/closed_loop.txt``). Exit status 1 if the goal is missed.
+host), appends them as text to FILE (default ``benchmarks/results/closed_loop.txt``) and
+writes them as ``benchmarks/results/bench_closed_loop.json`` (the documentation's
+performance page renders it), with the machine, the date and the load. Exit status 1 if the
+goal is missed.
 """
 from __future__ import annotations
 
+from record import Recorder  # first: it notes the load before the benchmark
 import argparse
 import os
 import platform
@@ -186,10 +189,24 @@ def main(argv=None) -> int:
                  + " (goal <= 5 %); " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in other.items()))
     text = "\n".join(lines)
     print(text)
+    record(rows, added, other, args.repeat)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "a") as f:
         f.write(text + "\n\n")
     return 0 if max(added.values()) <= 0.05 else 1
+
+
+def record(rows, added: dict, other: dict, repeat: int) -> None:
+    steps = DURATION / STEP
+    rec = Recorder("bench_closed_loop", "The closed-loop baseline move (LQR, girder travel) "
+                   "through libcosim, the fmpy master and a C host, against the crane alone")
+    rec.table(f"{DURATION:g} s simulated at {STEP * 1000:g}-ms steps, best of {repeat}",
+              ["run", "wall (s)", "x real time", "us per step"],
+              [[name, round(t, 3), round(DURATION / t), round(t / steps * 1e6, 1)] for name, t in rows])
+    rec.table("The controller's added cost (goal: at most 5 % in libcosim and the C host)",
+              ["where", "added"],
+              [[k, f"{100 * v:.1f} %"] for k, v in {**added, **other}.items()])
+    rec.write()
 
 
 if __name__ == "__main__":

@@ -150,18 +150,34 @@ double crane_det_cos(double x)
 
 /* --------------------------------------------------------------- atan2, asin */
 
-/* atan on [0, 1]: two half-angle steps, atan x = 2 atan(x / (1 + sqrt(1 + x^2))), bring it
- * below tan(pi/16) = 0.199, where the Taylor series has converged after 13 terms */
+/* atan on [0, 1]: fdlibm's s_atan.c, restricted to that range. Around atan(1/2) and atan(1)
+ * the argument is reduced to |t| < 7/16 by one division, and an odd polynomial of degree 23
+ * (in two halves, even and odd powers of x^4) follows; the error is below 1 ulp. It replaced
+ * two half-angle steps and a 13-term Taylor series (two square roots and 15 divisions, the
+ * slowest part of the outputs). */
 static double atan_01(double x)
 {
-    for (int i = 0; i < 2; i++) x = x / (1 + sqrt(1 + x * x));
-    const double x2 = x * x;
-    double sum = 0, term = x;
-    for (int k = 1; k <= 25; k += 2) {
-        sum += (k % 4 == 1 ? term : -term) / k;
-        term *= x2;
+    static const double HI[2] = {4.63647609000806093515e-01, 7.85398163397448278999e-01},
+                        LO[2] = {2.26987774529616870924e-17, 3.06161699786838301793e-17},
+                        T[11] = {3.33333333333329318027e-01, -1.99999999998764832476e-01,
+                                 1.42857142725034663711e-01, -1.11111104054623557880e-01,
+                                 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+                                 6.66107313738753120669e-02, -5.83357013379057348645e-02,
+                                 4.97687799461593236017e-02, -3.65315727442169155270e-02,
+                                 1.62858201153657823623e-02};
+    int id = -1;
+    if (x >= 0.6875) {
+        id = 1;
+        x = (x - 1) / (x + 1);
+    } else if (x >= 0.4375) {
+        id = 0;
+        x = (2 * x - 1) / (2 + x);
     }
-    return 4 * sum;
+    const double z = x * x, w = z * z;
+    const double s1 = z * (T[0] + w * (T[2] + w * (T[4] + w * (T[6] + w * (T[8] + w * T[10])))));
+    const double s2 = w * (T[1] + w * (T[3] + w * (T[5] + w * (T[7] + w * T[9]))));
+    if (id < 0) return x - x * (s1 + s2);
+    return HI[id] - ((x * (s1 + s2) - LO[id]) - x);
 }
 
 double crane_det_atan2(double y, double x)

@@ -1,8 +1,8 @@
 """The core's own elementary functions (fmu_src/core/detmath.c: the same bits under every C
 library and CPU) against the exact values (mpmath at 40 digits), in ulp: sin and cos within
 1 ulp on the arguments the core meets (angles, k pi x / L, the quadrature's nodes, multiples
-of pi/2 where cancellation is worst); measured at most: exp 3.5 ulp, log 2.1, atan2 4.1, asin
-4.6, pow 34 (exp(y ln x) carries ln x's rounding; pow only sizes the integrators' steps)."""
+of pi/2 where cancellation is worst); measured at most: exp 3.5 ulp, log 2.1, atan2 1.6, asin
+2.0 (fdlibm's atan; 20,000 random arguments), pow 34 (exp(y ln x) carries ln x's rounding; pow only sizes the integrators' steps)."""
 import ctypes
 import math
 
