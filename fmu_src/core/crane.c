@@ -137,13 +137,13 @@ int crane_step(const crane_model *m, crane_state *s, double t_end, const double 
     if (isfinite(t_end)) t_end = on_clock(t_end);
     int status = check_step(m, s, t_end, acc, msg);
     if (status) return status;
-    /* the state is advanced in place; on failure it is put back from this copy of the
-     * bytes the method uses (one copy per step, not two: a step seldom fails) */
     /* inputs within a few ulp of the last step's count as held (crane_held_acc); the step
      * then uses the last step's values themselves, so that an importer's interpolation noise
      * (fmpy's w0 a + (1 - w0) a) leaves no trace in the results */
     double used[3];
     memcpy(used, s->f_valid && crane_held_acc(acc, s->acc_end) ? s->acc_end : acc, sizeof used);
+    /* the state is advanced in place; on failure it is put back from this copy of the
+     * bytes the method uses (one copy per step, not two: a step seldom fails) */
     const int stiff = s->method == CRANE_STIFF;
     crane_state before;
     copy_used(m, &before, s);
