@@ -126,8 +126,8 @@ static double trial(call *c, const dop853_state *d, double h, double t_new,
     return isfinite(err) ? err : INFINITY;
 }
 
-/* One step of a lower-order pair from the integrator's point (K[0] = f there) to t_new =
- * d->t + h: the new point into ynew, f there (at t_new itself, as in trial) into
+/* One step of a lower-order pair from the integrator's point (K[0] = f there) to t_new
+ * (d->t + h, as the caller's time has it): the new point into ynew, f there (at t_new itself, as in trial) into
  * K[p->stages]; the error measure (max norm, as DOP853's), INFINITY if an evaluation failed
  * (in *status). */
 static double low_trial(call *c, const dop853_state *d, const rk_pair *p, double h,
@@ -347,7 +347,7 @@ int crane_dop853_advance(const crane_model *m, crane_state *w, double t_end, con
     dop853_state *d = &w->dp;
     int status = CRANE_OK;
     if (!crane_all_finite(acc, 3) || !(t_end >= w->t)) return CRANE_NONFINITE;
-    const int held = w->f_valid != 0 && crane_held_acc(acc, w->acc_end);
+    const int held = w->f_valid != 0 && crane_same_acc(acc, w->acc_end);   /* crane_step */
     if (!held || d->valid == 0) {
         if ((status = restart(m, w, acc, held))) return status;
     } else {

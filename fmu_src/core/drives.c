@@ -38,7 +38,9 @@ int crane_same_acc(const double *a, const double *b)
 /* Whether inputs a are those of b, held: equal to within 8 units in the last place. An
  * importer's input interpolation (fmpy's simulate_fmu) can change a held input by one unit
  * in the last place; counting that as a change would restart the integration there and
- * give that importer other results (1e-8, not 1e-16) than the exact inputs give. */
+ * give that importer other results (1e-8, not 1e-16) than the exact inputs give. The one
+ * place of this tolerance is crane_step, which then hands the integrators b itself, so
+ * they compare exactly (crane_same_acc). */
 int crane_held_acc(const double *a, const double *b)
 {
     for (int i = 0; i < 3; i++)

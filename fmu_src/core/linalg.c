@@ -149,14 +149,6 @@ int crane_lu_solve(double *A, int n, double *b)
     return 0;
 }
 
-/* Eigen-decomposition of the symmetric n x n matrix A by cyclic Jacobi rotations: A is
- * overwritten (its diagonal becomes the eigenvalues, in w, in no particular order), the
- * columns of V are the orthonormal eigenvectors. A pair is rotated while its off-diagonal
- * entry exceeds DBL_EPSILON times the geometric mean of its diagonal entries, so the
- * eigenvalues come out to full relative accuracy, even spread over many decades. Slow (a
- * few n^3 per sweep) but unconditionally convergent. Returns -1 if A is not finite or it
- * does not converge in 100 sweeps. The one eigensolver of the C code (the controller's
- * dl_sym_eigen sorts its result). */
 /* Columns p, q of X (or rows: the strides say which) turned by the plane rotation (c, s):
  * x_p <- c x_p - s x_q, x_q <- s x_p + c x_q over `len` entries `step` apart, x_j's first
  * at j * stride. The Jacobi rotations of the eigensolver here and of the controller's SVD
@@ -171,6 +163,14 @@ void crane_rotate(double *X, int len, int step, int stride, int p, int q, double
     }
 }
 
+/* Eigen-decomposition of the symmetric n x n matrix A by cyclic Jacobi rotations: A is
+ * overwritten (its diagonal becomes the eigenvalues, in w, in no particular order), the
+ * columns of V are the orthonormal eigenvectors. A pair is rotated while its off-diagonal
+ * entry exceeds DBL_EPSILON times the geometric mean of its diagonal entries, so the
+ * eigenvalues come out to full relative accuracy, even spread over many decades. Slow (a
+ * few n^3 per sweep) but unconditionally convergent. Returns -1 if A is not finite or it
+ * does not converge in 100 sweeps. The one eigensolver of the C code (the controller's
+ * dl_sym_eigen sorts its result). */
 int crane_symmetric_eigen(double *A, int n, double *V, double *w)
 {
     for (int i = 0; i < n * n; i++)

@@ -89,7 +89,7 @@ int crane_radau5_advance(const crane_model *m, crane_state *s, double t_end, con
     c.m = m;
     memcpy(c.acc, acc, sizeof c.acc);
     c.last_t = NAN;
-    const int held = s->f_valid != 0 && crane_held_acc(acc, s->acc_end);
+    const int held = s->f_valid != 0 && crane_same_acc(acc, s->acc_end);   /* crane_step */
     int status;
     if (!held || d->valid == 0) {
         if ((status = restart(&c, s, held))) return status;
